@@ -1,0 +1,3 @@
+from entryguide.cli import main
+
+main()

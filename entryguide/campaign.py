@@ -1,0 +1,456 @@
+"""Monte Carlo campaigns: sampling, worker processes, progress, incremental output and resume.
+
+Layout of a campaign folder::
+
+    campaign.json                  the plan (resolved config, laws, runs, seed); written first
+    parts/<law>/runs-AAAAAAA-BBBBBBB.parquet   one atomically written part per chunk
+    trajectories/law=<law>/runs-...parquet     with --save-trajectories (hive-partitioned dataset)
+    runs.parquet, summary.csv, summary.md      assembled when every part exists
+    manifest.json                  written last: its presence with "complete": true marks a finished campaign
+
+Every run's factors depend only on the root seed and the run index (plain random
+sampling) or on the root seed and the run count (Latin hypercube, Sobol), and a
+chunk's results only on its runs, so the results are identical whatever the
+number of workers, and a resumed campaign equals an uninterrupted one.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing as mp
+import os
+import platform
+import subprocess
+import time
+import warnings
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from entryguide import __version__
+from entryguide.config import config_from_dict, config_to_dict
+from entryguide.core import layout as ly
+from entryguide.io import (
+    read_json,
+    read_parquet,
+    parquet_metadata,
+    remove_stale_temp,
+    write_json,
+    write_parquet,
+    write_text,
+)
+from entryguide.model import FACTOR_NAMES, Config, Dispersion, Setup
+from entryguide.reference import Reference, build_reference
+from entryguide.simulate import campaign_setup, fly_many, record_every, terminal_table, trajectory_frame
+from entryguide.stats import summary_markdown, summary_table
+
+PLAN_FILE = "campaign.json"
+MANIFEST_FILE = "manifest.json"
+MAX_POOL_RESTARTS = 5
+
+
+class CampaignError(RuntimeError):
+    """A campaign that cannot start or resume as asked (bad folder, mismatched plan)."""
+
+
+class CampaignInterrupted(RuntimeError):
+    """Raised after a clean stop on Ctrl-C; carries the resume hint."""
+
+
+# ---------------------------------------------------------------- sampling ----
+
+def _unit_draws(mc, n_dims: int) -> tuple[np.ndarray, np.ndarray]:
+    """Uniform draws in (0, 1) (runs, n_dims) and the per-run seed column."""
+    runs, seed = mc.runs, mc.seed
+    if mc.sampling == "random":
+        seeds = np.empty(runs, dtype=np.uint64)
+        u = np.empty((runs, n_dims))
+        for i in range(runs):
+            run_seed = np.random.SeedSequence(seed, spawn_key=(i,)).generate_state(1, np.uint64)[0]
+            seeds[i] = run_seed
+            u[i] = np.random.default_rng(run_seed).random(n_dims)
+    else:
+        from scipy.stats import qmc
+
+        rng = np.random.default_rng(seed)
+        if mc.sampling == "lhs":
+            u = qmc.LatinHypercube(d=n_dims, rng=rng).random(runs)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # balance warning for n not a power of 2
+                u = qmc.Sobol(d=n_dims, scramble=True, rng=rng).random(runs)
+        seeds = np.full(runs, seed, dtype=np.uint64)
+    tiny = np.finfo(float).tiny
+    return np.clip(u, tiny, 1.0 - np.finfo(float).eps), seeds
+
+
+def factors_from_unit(u: np.ndarray, d: Dispersion) -> np.ndarray:
+    """Inverse-CDF transform of uniform draws to factors 1 + deviation/100 (true truncation)."""
+    from scipy.stats import norm, truncnorm
+
+    if d.distribution == "uniform":
+        pct = d.low_pct + u * (d.high_pct - d.low_pct)
+    elif d.distribution == "normal":
+        pct = norm.ppf(u, loc=d.mean_pct, scale=d.sigma_pct)
+    else:
+        a = (d.low_pct - d.mean_pct) / d.sigma_pct
+        b = (d.high_pct - d.mean_pct) / d.sigma_pct
+        pct = truncnorm.ppf(u, a, b, loc=d.mean_pct, scale=d.sigma_pct)
+    return 1.0 + pct / 100.0
+
+
+def sample_factors(config: Config) -> pd.DataFrame:
+    """The campaign's draws: run, seed and the four factors (same for every law: paired)."""
+    u, seeds = _unit_draws(config.montecarlo, len(FACTOR_NAMES))
+    df = pd.DataFrame({"run": np.arange(config.montecarlo.runs, dtype=np.int64), "seed": seeds})
+    for j, name in enumerate(FACTOR_NAMES):
+        df[f"{name}_factor"] = factors_from_unit(u[:, j], config.dispersions[name])
+    return df
+
+
+# ------------------------------------------------------------------- plan -----
+
+@dataclass(frozen=True)
+class Plan:
+    """What a campaign flies: the resolved configuration, laws, runs and output choices."""
+
+    config: Config
+    save_trajectories: bool = False
+
+    @property
+    def laws(self) -> tuple[str, ...]:
+        return tuple(self.config.montecarlo.laws)
+
+    @property
+    def runs(self) -> int:
+        return self.config.montecarlo.runs
+
+    def chunks(self) -> list[tuple[int, int]]:
+        size = self.config.montecarlo.chunk_size
+        return [(a, min(a + size, self.runs)) for a in range(0, self.runs, size)]
+
+    def to_dict(self) -> dict:
+        return {"config": config_to_dict(self.config), "save_trajectories": self.save_trajectories}
+
+    @property
+    def fingerprint(self) -> str:
+        blob = json.dumps(self.to_dict(), sort_keys=True, default=str).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+    @staticmethod
+    def from_dict(data: dict, source: str) -> "Plan":
+        return Plan(config_from_dict(data["config"], source=source), bool(data["save_trajectories"]))
+
+
+def part_path(folder: Path, law: str, start: int, stop: int) -> Path:
+    return folder / "parts" / law / f"runs-{start:07d}-{stop:07d}.parquet"
+
+
+def trajectory_part_path(folder: Path, law: str, start: int, stop: int) -> Path:
+    return folder / "trajectories" / f"law={law}" / f"runs-{start:07d}-{stop:07d}.parquet"
+
+
+def _part_is_valid(path: Path, plan: Plan, law: str, start: int, stop: int, with_runs: bool = True) -> bool:
+    """A part counts only if it reads whole, belongs to this plan and holds exactly its runs."""
+    try:
+        if parquet_metadata(path).get("fingerprint") != plan.fingerprint:
+            return False
+        df = read_parquet(path)
+    except Exception:  # truncated, corrupted, unreadable: fly it again
+        return False
+    if not with_runs:
+        return set(df["run"].unique()) <= set(range(start, stop))
+    return (
+        len(df) == stop - start
+        and (df["law"] == law).all()
+        and np.array_equal(np.sort(df["run"].to_numpy()), np.arange(start, stop))
+    )
+
+
+# ---------------------------------------------------------------- workers -----
+
+_WORKER: dict = {}
+
+
+def _init_worker(setup: Setup, reference: Reference, traj_step: float | None) -> None:
+    _WORKER.update(setup=setup, reference=reference, traj_step=traj_step)
+    if os.environ.get("ENTRYGUIDE_TEST_KILL_WORKER_AT"):  # fault-injection hook for the tests
+        _WORKER["kill_at"] = int(os.environ["ENTRYGUIDE_TEST_KILL_WORKER_AT"])
+
+
+def _fly_chunk(law: str, start: int, stop: int, factors: np.ndarray):
+    """Worker task: fly runs [start, stop) of ``law`` in one kernel call."""
+    kill_at = _WORKER.get("kill_at")
+    if kill_at is not None and start <= kill_at < stop:
+        marker = Path(os.environ["ENTRYGUIDE_TEST_KILL_MARKER"])
+        if not marker.exists():
+            marker.write_text("killed")
+            os.kill(os.getpid(), 9)
+    setup, reference, traj_step = _WORKER["setup"], _WORKER["reference"], _WORKER["traj_step"]
+    out, traj, n_rec = fly_many(setup, law, factors, reference, traj_step)
+    if traj_step:
+        traj = [traj[j, : n_rec[j]] for j in range(len(n_rec))]
+    else:
+        traj = None
+    return law, start, stop, out, traj
+
+
+def usable_cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
+def _mp_context():
+    methods = mp.get_all_start_methods()
+    # fork inherits the compiled kernels; elsewhere workers load them from numba's cache
+    return mp.get_context("fork" if "fork" in methods else "spawn")
+
+
+# --------------------------------------------------------------- campaign -----
+
+def _runs_frame(setup: Setup, law: str, draws: pd.DataFrame, out: np.ndarray) -> pd.DataFrame:
+    df = draws.reset_index(drop=True).copy()
+    df.insert(0, "law", law)
+    for key, values in terminal_table(setup, out).items():
+        df[key] = values
+    return df
+
+
+def _trajectory_frame(setup: Setup, law: str, start: int, traj: list[np.ndarray]) -> pd.DataFrame:
+    frames = []
+    for j, rows in enumerate(traj):
+        f = trajectory_frame(setup, rows)
+        f.insert(0, "run", np.int64(start + j))
+        frames.append(f)
+    df = pd.concat(frames, ignore_index=True)
+    df.insert(0, "law", law)
+    return df
+
+
+def git_revision() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                             text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def prepare_folder(folder: Path, plan: Plan, resume: bool) -> Plan:
+    """Check or create the campaign folder; on resume return the stored plan."""
+    plan_file = folder / PLAN_FILE
+    if resume:
+        if not plan_file.exists():
+            raise CampaignError(f"--resume: {folder} holds no campaign ({PLAN_FILE} missing)")
+        stored = Plan.from_dict(read_json(plan_file)["plan"], source=str(plan_file))
+        return stored
+    if plan_file.exists() or (folder / MANIFEST_FILE).exists():
+        raise CampaignError(f"--out: {folder} already holds a campaign; add --resume to complete it or pick another folder")
+    if folder.exists() and any(folder.iterdir()):
+        raise CampaignError(f"--out: {folder} exists and is not empty; pick a new or empty folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    write_json({"entryguide_version": __version__, "fingerprint": plan.fingerprint, "plan": plan.to_dict()}, plan_file)
+    return plan
+
+
+@dataclass
+class CampaignResult:
+    folder: Path
+    runs: pd.DataFrame
+    summary: pd.DataFrame
+    manifest: dict
+
+
+def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, resume: bool = False,
+                 progress: bool = True, command: str = "") -> CampaignResult:
+    """Fly (or complete) a campaign into ``folder``; returns the assembled results."""
+    from tqdm import tqdm
+
+    folder = Path(folder)
+    plan = prepare_folder(folder, plan, resume)
+    workers = workers or usable_cores()
+    remove_stale_temp(folder)
+    config = plan.config
+    setup = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
+    reference = build_reference(setup)
+    draws = sample_factors(config)
+    factor_cols = [f"{n}_factor" for n in FACTOR_NAMES]
+    traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
+
+    todo = []
+    for law in plan.laws:
+        for start, stop in plan.chunks():
+            ok = _part_is_valid(part_path(folder, law, start, stop), plan, law, start, stop)
+            if ok and traj_step:
+                ok = _part_is_valid(trajectory_part_path(folder, law, start, stop), plan, law, start, stop, False)
+            if not ok:
+                todo.append((law, start, stop))
+    total = len(plan.laws) * plan.runs
+    remaining = sum(stop - start for _, start, stop in todo)
+
+    # compile (or load from numba's cache) in the parent before any worker starts
+    fly_many(setup, plan.laws[0], draws[factor_cols].to_numpy()[:1], reference)
+
+    def store(law, start, stop, out, traj):
+        meta = {"fingerprint": plan.fingerprint, "law": law, "start": start, "stop": stop}
+        if traj is not None:
+            write_parquet(_trajectory_frame(setup, law, start, traj), trajectory_part_path(folder, law, start, stop), meta)
+        # the runs part is written last: it is the chunk's commit marker
+        write_parquet(_runs_frame(setup, law, draws.iloc[start:stop], out), part_path(folder, law, start, stop), meta)
+
+    t0 = time.perf_counter()
+    bar = tqdm(total=total, initial=total - remaining, unit="run", desc="montecarlo", disable=not progress,
+               dynamic_ncols=True, smoothing=0.1)
+    try:
+        if todo and workers == 1:
+            _init_worker(setup, reference, traj_step)
+            for law, start, stop in todo:
+                store(*_fly_chunk(law, start, stop, draws[factor_cols].to_numpy()[start:stop]))
+                bar.update(stop - start)
+        elif todo:
+            _run_pool(todo, workers, setup, reference, traj_step, draws[factor_cols].to_numpy(), store, bar)
+    except KeyboardInterrupt:
+        bar.close()
+        raise CampaignInterrupted(
+            f"interrupted; finished chunks are saved in {folder}. Resume with: entryguide montecarlo --resume --out {folder}"
+        ) from None
+    bar.close()
+    wall = time.perf_counter() - t0
+    return _assemble(plan, folder, setup, reference, workers, wall, remaining, command)
+
+
+def _run_pool(todo, workers, setup, reference, traj_step, factors, store, bar) -> None:
+    pending = list(todo)
+    restarts = 0
+    while pending:
+        ctx = _mp_context()
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                                   initargs=(setup, reference, traj_step))
+        try:
+            futures = {pool.submit(_fly_chunk, law, a, b, factors[a:b]): (law, a, b) for law, a, b in pending}
+            not_done = set(futures)
+            while not_done:
+                done, not_done = wait(not_done, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    result = fut.result()  # BrokenProcessPool when a worker died
+                    store(*result)
+                    pending.remove(futures[fut])
+                    bar.update(result[2] - result[1])
+        except BrokenProcessPool:
+            restarts += 1
+            pool.shutdown(wait=False, cancel_futures=True)
+            if restarts > MAX_POOL_RESTARTS:
+                raise CampaignError(f"worker processes died {restarts} times; saved chunks are kept, "
+                                    "re-run with --resume") from None
+            bar.write(f"a worker process died; restarting the pool and re-flying {len(pending)} unfinished chunks")
+            continue
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
+            raise
+        pool.shutdown(wait=True)
+
+
+def _assemble(plan: Plan, folder: Path, setup: Setup, reference: Reference, workers: int, wall: float,
+              flown: int, command: str) -> CampaignResult:
+    frames = []
+    for law in plan.laws:
+        for start, stop in plan.chunks():
+            frames.append(read_parquet(part_path(folder, law, start, stop)))
+    runs = pd.concat(frames, ignore_index=True)
+    order = {law: i for i, law in enumerate(plan.laws)}
+    runs = runs.sort_values(["law", "run"], key=lambda s: s.map(order) if s.name == "law" else s, kind="stable")
+    runs = runs.reset_index(drop=True)
+    dup = runs.duplicated(["law", "run"]).sum()
+    if dup or len(runs) != len(plan.laws) * plan.runs:
+        raise CampaignError(f"{folder}: assembled {len(runs)} rows with {dup} duplicates; expected "
+                            f"{len(plan.laws) * plan.runs}")
+    summary = summary_table(runs, list(plan.laws))
+    write_parquet(runs, folder / "runs.parquet", {"fingerprint": plan.fingerprint})
+    summary.to_csv(tmp := folder / "summary.csv.building", index=False)
+    os.replace(tmp, folder / "summary.csv")
+    write_text(summary_markdown(summary), folder / "summary.md")
+    import numba
+    import scipy
+
+    manifest = {
+        "complete": True,
+        "entryguide_version": __version__,
+        "git_revision": git_revision(),
+        "command": command,
+        "fingerprint": plan.fingerprint,
+        "root_seed": plan.config.montecarlo.seed,
+        "sampling": plan.config.montecarlo.sampling,
+        "runs": plan.runs,
+        "laws": list(plan.laws),
+        "workers": workers,
+        "runs_flown_this_invocation": flown,
+        "wall_time_s": wall,
+        "runs_per_s": flown / wall if wall > 0 and flown else None,
+        "step_s": setup.numerics.step_s,
+        "observer_gain_eps": setup.observer.observer_gain_eps,
+        "reference": {
+            "bank_at_entry_deg": reference.bank_high_deg,
+            "bank_at_v_final_deg": reference.bank_low_deg,
+            "nominal_downrange_error_km": reference.downrange_error_km,
+            "nominal_altitude_error_km": reference.altitude_error_km,
+            "t_final_s": reference.t_final_s,
+        },
+        "save_trajectories": plan.save_trajectories,
+        "trajectory_step_s": plan.config.montecarlo.trajectory_step_s if plan.save_trajectories else None,
+        "config": plan.to_dict()["config"],
+        "versions": {
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "scipy": scipy.__version__,
+            "numba": numba.__version__,
+            "pandas": pd.__version__,
+        },
+    }
+    write_json(manifest, folder / MANIFEST_FILE)
+    return CampaignResult(folder, runs, summary, manifest)
+
+
+def load_campaign(folder: str | Path) -> tuple[Plan, pd.DataFrame, dict]:
+    """Read a finished campaign: its plan, runs table and manifest."""
+    folder = Path(folder)
+    mf = folder / MANIFEST_FILE
+    if not mf.exists() or not read_json(mf).get("complete"):
+        raise CampaignError(f"{folder}: not a finished campaign ({MANIFEST_FILE} missing); complete it with --resume")
+    manifest = read_json(mf)
+    plan = Plan.from_dict(read_json(folder / PLAN_FILE)["plan"], source=str(folder / PLAN_FILE))
+    return plan, read_parquet(folder / "runs.parquet"), manifest
+
+
+def default_folder(prefix: str = "montecarlo") -> Path:
+    """A new folder under ./runs named by the local time."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    base = Path("runs") / f"{prefix}-{stamp}"
+    folder, n = base, 1
+    while folder.exists():
+        n += 1
+        folder = base.with_name(f"{base.name}-{n}")
+    return folder
+
+
+def plan_with(config: Config, runs: int | None = None, seed: int | None = None, laws: list[str] | None = None,
+              save_trajectories: bool = False) -> Plan:
+    """A plan from ``config`` with command-line overrides (validated like config values)."""
+    from entryguide.config import build_dataclass
+
+    overrides = {}
+    if runs is not None:
+        overrides["runs"] = runs
+    if seed is not None:
+        overrides["seed"] = seed
+    if laws:
+        overrides["laws"] = list(laws)
+    mc = build_dataclass(type(config.montecarlo), overrides, "montecarlo", config.montecarlo)
+    return Plan(replace(config, montecarlo=mc), save_trajectories)

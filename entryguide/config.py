@@ -1,0 +1,263 @@
+"""TOML configuration: parse, validate every field, reject unknown keys.
+
+A configuration file is an overlay on the built-in defaults (which equal
+``configs/paper.toml``): every key is optional, unknown keys are errors with a
+"did you mean" hint, and every error names the field, its allowed range and
+unit, and the file and line where it was found.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from entryguide.model import (
+    FACTOR_NAMES,
+    Config,
+    Dispersion,
+    EntryState,
+    HgoglLaw,
+    MonteCarlo,
+    NussbaumLaw,
+    Numerics,
+    Observer,
+    Planet,
+    Safeguards,
+    Setup,
+    Targets,
+    Vehicle,
+)
+
+SETUP_SECTIONS = {
+    "planet": Planet,
+    "vehicle": Vehicle,
+    "entry": EntryState,
+    "targets": Targets,
+    "observer": Observer,
+    "nussbaum": NussbaumLaw,
+    "hgogl": HgoglLaw,
+    "safeguards": Safeguards,
+    "numerics": Numerics,
+}
+TOP_LEVEL = tuple(SETUP_SECTIONS) + ("montecarlo", "dispersions")
+SAFEGUARD_PRESETS = {"default": Safeguards(), "paper-literal": Safeguards.paper_literal()}
+RK4_STABLE = 2.5  # |lambda| dt below the real-axis RK4 stability limit 2.785, with margin
+
+
+class ConfigError(ValueError):
+    """A configuration or command-line value outside its allowed set."""
+
+    def __init__(self, field: str, message: str, where: str = ""):
+        self.field = field
+        self.where = where
+        prefix = f"{where}: " if where else ""
+        super().__init__(f"{prefix}{field}: {message}")
+
+
+class _Locator:
+    """Finds the line of ``[section] key`` in the TOML text for error messages."""
+
+    def __init__(self, path: str | None, text: str | None):
+        self.path = path
+        self.lines = text.splitlines() if text else []
+
+    def where(self, section: str, key: str | None = None) -> str:
+        if not self.path:
+            return ""
+        header = None
+        for number, line in enumerate(self.lines, start=1):
+            stripped = line.strip()
+            m = re.match(r"^\[\s*([^\]]+?)\s*\]", stripped)
+            if m:
+                header = m.group(1).replace(" ", "")
+                if key is None and header == section:
+                    return f"{self.path}:{number}"
+                continue
+            if key is not None and header == section and re.match(rf"^{re.escape(key)}\s*=", stripped):
+                return f"{self.path}:{number}"
+        return self.path
+
+
+def _hint(key: str, allowed) -> str:
+    close = difflib.get_close_matches(key, list(allowed), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def _range_text(meta: dict) -> str:
+    lo = "(" if meta["lo_open"] else "["
+    hi = ")" if meta["hi_open"] or meta["hi"] == math.inf else "]"
+    unit = "" if meta["unit"] == "-" else f" {meta['unit']}"
+    return f"{lo}{meta['lo']:g}, {meta['hi']:g}{hi}{unit}"
+
+
+def check_value(name: str, value: Any, f: dataclasses.Field, where: str = "") -> Any:
+    """Validate one field value against its declared type, choices and range."""
+    meta = f.metadata
+    default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+    choices = meta.get("choices")
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)) or not value:
+            raise ConfigError(name, f"must be a non-empty list of {list(choices)}, got {value!r}", where)
+        for item in value:
+            if item not in choices:
+                raise ConfigError(name, f"unknown value {item!r}{_hint(str(item), choices)}; allowed: {list(choices)}", where)
+        if len(set(value)) != len(value):
+            raise ConfigError(name, f"repeats a value: {list(value)}", where)
+        return tuple(value)
+    if isinstance(default, str):
+        if not isinstance(value, str) or value not in choices:
+            raise ConfigError(name, f"unknown value {value!r}{_hint(str(value), choices)}; allowed: {list(choices)}", where)
+        return value
+    want_int = isinstance(default, int) and not isinstance(default, bool)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (want_int and not isinstance(value, int)):
+        kind = "an integer" if want_int else "a number"
+        raise ConfigError(name, f"must be {kind} in {_range_text(meta)}, got {value!r}", where)
+    if isinstance(value, float) and math.isnan(value):
+        raise ConfigError(name, f"must be a number in {_range_text(meta)}, got nan", where)
+    lo, hi = meta["lo"], meta["hi"]
+    below = value <= lo if meta["lo_open"] else value < lo
+    above = value >= hi if meta["hi_open"] else value > hi
+    if below or above:
+        raise ConfigError(name, f"must be in {_range_text(meta)}, got {value!r}", where)
+    return int(value) if want_int else float(value)
+
+
+def build_dataclass(cls, values: dict, section: str, base=None, loc: _Locator | None = None):
+    """An instance of ``cls`` from ``base`` (or defaults) overridden by ``values``; validated."""
+    loc = loc or _Locator(None, None)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    if not isinstance(values, dict):
+        raise ConfigError(section, "must be a table of keys", loc.where(section))
+    for key in values:
+        if key not in fields:
+            raise ConfigError(f"{section}.{key}", f"unknown key{_hint(key, fields)}; allowed: {sorted(fields)}",
+                              loc.where(section, key))
+    checked = {
+        key: check_value(f"{section}.{key}", value, fields[key], loc.where(section, key))
+        for key, value in values.items()
+    }
+    base = base if base is not None else cls()
+    return dataclasses.replace(base, **checked)
+
+
+def _hurwitz(coeffs) -> bool:
+    return bool(np.all(np.real(np.roots(coeffs)) < 0.0))
+
+
+def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: float | None = None) -> None:
+    """Cross-field checks: Hurwitz matrices (A0, F0) and RK4 stability of the fast loops."""
+    n, ob, sg, dt = setup.nussbaum, setup.observer, setup.safeguards, setup.numerics.step_s
+    if not _hurwitz([1.0, n.alpha1, n.alpha2, n.alpha3]):
+        raise ConfigError("nussbaum.alpha1/alpha2/alpha3",
+                          f"A0 is not Hurwitz (need alpha1 alpha2 > alpha3): {n.alpha1:g} * {n.alpha2:g} <= {n.alpha3:g}",
+                          where("nussbaum"))
+    if not _hurwitz([1.0, ob.h1, ob.h2]):
+        raise ConfigError("observer.h1/h2", "F0 is not Hurwitz (need h1 > 0, h2 > 0)", where("observer"))
+    k1, k2 = setup.hgogl_gains()
+    if not _hurwitz([1.0, k2, k1]):
+        raise ConfigError("hgogl.k1_per_s2/k2_per_s", "HGOGL error dynamics not Hurwitz", where("hgogl"))
+    for eps, field in ((ob.observer_gain_eps, "observer.observer_gain_eps"), (mc_eps, "montecarlo.observer_gain_eps")):
+        if eps is None:
+            continue
+        fastest = float(np.max(np.abs(np.roots([1.0, ob.h1 / eps, ob.h2 / eps**2]))))
+        if fastest * dt > RK4_STABLE:
+            raise ConfigError(field, f"observer mode {fastest:.3g} 1/s is too fast for step_s = {dt:g} s "
+                              f"(need |lambda| step <= {RK4_STABLE}); raise epsilon or lower numerics.step_s",
+                              where(field.split(".")[0], field.split(".")[1]))
+    if dt / sg.gstar_filter_tau_s > RK4_STABLE:
+        raise ConfigError("safeguards.gstar_filter_tau_s",
+                          f"must be >= numerics.step_s / {RK4_STABLE} = {dt / RK4_STABLE:.3g} s for a stable filter",
+                          where("safeguards", "gstar_filter_tau_s"))
+    if math.isfinite(sg.damping_gain_cap_per_s) and (n.k + sg.damping_gain_cap_per_s) * dt > RK4_STABLE:
+        raise ConfigError("safeguards.damping_gain_cap_per_s",
+                          f"k + cap = {n.k + sg.damping_gain_cap_per_s:g} 1/s is too stiff for step_s = {dt:g} s",
+                          where("safeguards", "damping_gain_cap_per_s"))
+    if setup.targets.speed_final_ms >= setup.entry.speed_kms * 1e3:
+        raise ConfigError("targets.speed_final_ms", "must be below the entry speed", where("targets", "speed_final_ms"))
+
+
+def validate_dispersion(name: str, d: Dispersion, where: str = "") -> None:
+    """A dispersion must describe a proper distribution of positive factors."""
+    field = f"dispersions.{name}"
+    if d.distribution in ("uniform", "truncnormal") and not d.low_pct < d.high_pct:
+        raise ConfigError(field, f"needs low_pct < high_pct, got [{d.low_pct:g}, {d.high_pct:g}] %", where)
+    if d.distribution in ("normal", "truncnormal") and not d.sigma_pct > 0.0:
+        raise ConfigError(f"{field}.sigma_pct", f"must be > 0 % for {d.distribution}, got {d.sigma_pct:g}", where)
+    if d.distribution == "normal" and d.mean_pct - 6.0 * d.sigma_pct <= -100.0:
+        raise ConfigError(field, "a normal this wide can draw a non-positive factor; use truncnormal", where)
+    if d.distribution == "truncnormal":
+        from scipy.stats import norm
+
+        a = (d.low_pct - d.mean_pct) / d.sigma_pct
+        b = (d.high_pct - d.mean_pct) / d.sigma_pct
+        if norm.cdf(b) - norm.cdf(a) < 1e-9:
+            raise ConfigError(field, "truncation interval holds no probability mass", where)
+
+
+def config_from_dict(data: dict, source: str = "", text: str | None = None) -> Config:
+    """A validated :class:`Config` from a parsed TOML/JSON mapping (overlay on the defaults)."""
+    loc = _Locator(source or None, text)
+    base = Config()
+    for key in data:
+        if key not in TOP_LEVEL:
+            raise ConfigError(key, f"unknown section{_hint(key, TOP_LEVEL)}; allowed: {list(TOP_LEVEL)}", loc.where(key))
+    parts = {}
+    for section, cls in SETUP_SECTIONS.items():
+        values = dict(data.get(section, {}))
+        start = getattr(base.setup, section)
+        if section == "safeguards" and "preset" in values:
+            preset = values.pop("preset")
+            if preset not in SAFEGUARD_PRESETS:
+                raise ConfigError("safeguards.preset", f"unknown value {preset!r}{_hint(str(preset), SAFEGUARD_PRESETS)}; "
+                                  f"allowed: {list(SAFEGUARD_PRESETS)}", loc.where("safeguards", "preset"))
+            start = SAFEGUARD_PRESETS[preset]
+        parts[section] = build_dataclass(cls, values, section, start, loc)
+    setup = Setup(**parts)
+    mc = build_dataclass(MonteCarlo, data.get("montecarlo", {}), "montecarlo", base.montecarlo, loc)
+    validate_setup(setup, loc.where, mc.observer_gain_eps)
+    dispersions = dict(base.dispersions)
+    raw = data.get("dispersions", {})
+    if not isinstance(raw, dict):
+        raise ConfigError("dispersions", "must be a table", loc.where("dispersions"))
+    for name, values in raw.items():
+        if name not in FACTOR_NAMES:
+            raise ConfigError(f"dispersions.{name}", f"unknown factor{_hint(name, FACTOR_NAMES)}; allowed: {list(FACTOR_NAMES)}",
+                              loc.where(f"dispersions.{name}"))
+        # a dispersion given in the file replaces the default one whole
+        d = build_dataclass(Dispersion, values, f"dispersions.{name}", Dispersion(), loc)
+        validate_dispersion(name, d, loc.where(f"dispersions.{name}"))
+        dispersions[name] = d
+    return Config(setup=setup, dispersions=dispersions, montecarlo=mc, source=source or base.source)
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Load and validate a TOML configuration; ``None`` gives the built-in defaults."""
+    if path is None:
+        return Config()
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError("--config", f"cannot read {p}: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("--config", f"{p} is not valid TOML: {exc}") from None
+    return config_from_dict(data, str(p), text)
+
+
+def config_to_dict(config: Config) -> dict:
+    """The resolved configuration as plain data (for manifests, reports, re-loading)."""
+    out = {section: dataclasses.asdict(getattr(config.setup, section)) for section in SETUP_SECTIONS}
+    out["hgogl"] = {k: v for k, v in out["hgogl"].items() if v is not None}
+    mc = dataclasses.asdict(config.montecarlo)
+    mc["laws"] = list(mc["laws"])
+    out["montecarlo"] = mc
+    out["dispersions"] = {name: dataclasses.asdict(d) for name, d in config.dispersions.items()}
+    return out

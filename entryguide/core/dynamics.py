@@ -1,0 +1,43 @@
+"""Point-mass entry dynamics over a spherical, non-rotating planet (paper Eq. 1, 6-8)."""
+import math
+
+from entryguide._jit import njit
+from entryguide.core import layout as ly
+from entryguide.core.atmosphere import density, gravity
+
+
+@njit
+def aero_accelerations(radius, speed, prm):
+    """Drag and lift accelerations of the (dispersed) plant (Eq. 7), m/s^2.
+
+    D = rho v^2 / (2 B) with B = m/(C_D S); dispersions scale m, rho, C_L, C_D.
+    Returns (D, L).
+    """
+    rho = density(radius - prm[ly.P_R0], prm[ly.P_RHO0], prm[ly.P_HS], prm[ly.P_DENSITY_FACTOR])
+    drag = 0.5 * rho * speed * speed / prm[ly.P_BALLISTIC] * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR]
+    lift = drag * prm[ly.P_LOD] * prm[ly.P_CL_FACTOR] / prm[ly.P_CD_FACTOR]
+    return drag, lift
+
+
+@njit
+def plant_derivatives(y, drag, lift, cos_bank, sin_bank, prm, dy):
+    """Eq. (1) plus the downrange rate ds/dt = v r0 cos(gamma)/r (Eq. 6, counted positive).
+
+    Writes the N_PLANT derivatives into ``dy``; ``y`` in SI units and radians.
+    """
+    r = y[ly.Y_R]
+    lat = y[ly.Y_LAT]
+    v = y[ly.Y_V]
+    gam = y[ly.Y_GAMMA]
+    chi = y[ly.Y_HEADING]
+    g = gravity(r, prm[ly.P_MU])
+    cg = math.cos(gam)
+    sg = math.sin(gam)
+    sc = math.sin(chi)
+    dy[ly.Y_R] = v * sg  # Eq. (1a)
+    dy[ly.Y_LON] = v * cg * sc / (r * math.cos(lat))  # Eq. (1b)
+    dy[ly.Y_LAT] = v * cg * math.cos(chi) / r  # Eq. (1c)
+    dy[ly.Y_V] = -drag - g * sg  # Eq. (1d)
+    dy[ly.Y_GAMMA] = lift * cos_bank / v - (g / v - v / r) * cg  # Eq. (1e)
+    dy[ly.Y_HEADING] = lift * sin_bank / (v * cg) + v * cg * sc * math.tan(lat) / r  # Eq. (1f)
+    dy[ly.Y_S] = v * prm[ly.P_R0] * cg / r  # Eq. (6), positive along track

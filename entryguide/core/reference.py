@@ -1,0 +1,53 @@
+"""Time-indexed reference drag profile: interpolation of the tabulated D*(t)."""
+from entryguide._jit import njit
+from entryguide.core import layout as ly
+
+
+@njit
+def _hermite(p0, p1, m0, m1, s, h):
+    """Cubic Hermite between p0 and p1 with slopes m0, m1 (per unit time), s in [0, 1]."""
+    s2 = s * s
+    s3 = s2 * s
+    return (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * h * m0 + (-2.0 * s3 + 3.0 * s2) * p1 + (s3 - s2) * h * m1
+
+
+@njit
+def _centred_slope(ref, k, col, h):
+    """Slope of a tabulated column at node k by centred (one-sided at the ends) differences."""
+    n = ref.shape[0]
+    if k <= 0:
+        return (ref[1, col] - ref[0, col]) / h
+    if k >= n - 1:
+        return (ref[n - 1, col] - ref[n - 2, col]) / h
+    return (ref[k + 1, col] - ref[k - 1, col]) / (2.0 * h)
+
+
+@njit
+def reference_at(t, ref, ref_dt):
+    """D*, dD*/dt, d2D*/dt2 and cos(sigma_ref) at time t (s).
+
+    ``ref`` is tabulated on t_k = k ref_dt.  Every column is interpolated by a
+    C1 cubic Hermite: D* with the tabulated dD*/dt as slope, dD*/dt with the
+    tabulated d2D*/dt2, and d2D*/dt2 and the bank with centred-difference slopes
+    (Catmull-Rom), so the closed loop's right-hand side stays smooth in t and RK4
+    keeps its order.  Before t=0 the first values hold; after the end, D* and the
+    bank hold their last values and the rates are zero (paper: D*(t)).
+    """
+    n = ref.shape[0]
+    if t <= 0.0:
+        return ref[0, ly.REF_DRAG], ref[0, ly.REF_DRAG_RATE], ref[0, ly.REF_DRAG_ACCEL], ref[0, ly.REF_COS_BANK]
+    x = t / ref_dt
+    i = int(x)
+    if i >= n - 1:
+        return ref[n - 1, ly.REF_DRAG], 0.0, 0.0, ref[n - 1, ly.REF_COS_BANK]
+    s = x - i
+    h = ref_dt
+    drag = _hermite(ref[i, ly.REF_DRAG], ref[i + 1, ly.REF_DRAG], ref[i, ly.REF_DRAG_RATE],
+                    ref[i + 1, ly.REF_DRAG_RATE], s, h)
+    rate = _hermite(ref[i, ly.REF_DRAG_RATE], ref[i + 1, ly.REF_DRAG_RATE], ref[i, ly.REF_DRAG_ACCEL],
+                    ref[i + 1, ly.REF_DRAG_ACCEL], s, h)
+    accel = _hermite(ref[i, ly.REF_DRAG_ACCEL], ref[i + 1, ly.REF_DRAG_ACCEL],
+                     _centred_slope(ref, i, ly.REF_DRAG_ACCEL, h), _centred_slope(ref, i + 1, ly.REF_DRAG_ACCEL, h), s, h)
+    cos_bank = _hermite(ref[i, ly.REF_COS_BANK], ref[i + 1, ly.REF_COS_BANK],
+                        _centred_slope(ref, i, ly.REF_COS_BANK, h), _centred_slope(ref, i + 1, ly.REF_COS_BANK, h), s, h)
+    return drag, rate, accel, cos_bank

@@ -1,0 +1,132 @@
+"""Parquet and JSON output: every file is written to a temporary name and renamed.
+
+A reader therefore sees either the whole file or none of it; a part left by a
+killed process is at worst a stray ``*.tmp`` that :func:`remove_stale_temp` clears.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+TMP_SUFFIX = ".tmp"
+
+
+class OutputError(OSError):
+    """The output folder cannot be written (read-only, full disk, ...)."""
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _atomic(path: Path, write) -> Path:
+    path = Path(path)
+    tmp = path.with_name(path.name + f".{os.getpid()}{TMP_SUFFIX}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write(tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        _fsync_dir(path.parent)
+    except OSError as exc:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise OutputError(exc.errno, f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
+
+
+def write_parquet(df: pd.DataFrame, path: str | Path, metadata: dict | None = None) -> Path:
+    """Write ``df`` to ``path`` atomically (zstd), with optional key/value metadata."""
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    if metadata:
+        meta = dict(table.schema.metadata or {})
+        meta.update({k.encode(): json.dumps(v).encode() for k, v in metadata.items()})
+        table = table.replace_schema_metadata(meta)
+    return _atomic(Path(path), lambda tmp: pq.write_table(table, tmp, compression="zstd"))
+
+
+def read_parquet(path: str | Path) -> pd.DataFrame:
+    """Read a parquet file (raises on a truncated or corrupted file)."""
+    return pq.read_table(path).to_pandas()
+
+
+def parquet_metadata(path: str | Path) -> dict:
+    """The JSON key/value metadata written by :func:`write_parquet`."""
+    meta = pq.read_schema(path).metadata or {}
+    out = {}
+    for k, v in meta.items():
+        if k == b"pandas":
+            continue
+        try:
+            out[k.decode()] = json.loads(v)
+        except ValueError:
+            continue
+    return out
+
+
+def _json_safe(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def write_json(obj, path: str | Path) -> Path:
+    """Write ``obj`` as indented JSON atomically (non-finite floats as "inf"/null)."""
+    text = json.dumps(_json_safe(obj), indent=2, sort_keys=False) + "\n"
+    return _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def write_text(text: str, path: str | Path) -> Path:
+    """Write a text file atomically."""
+    return _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def read_json(path: str | Path):
+    """Read JSON written by :func:`write_json` ("inf" strings back to floats)."""
+
+    def back(o):
+        if isinstance(o, dict):
+            return {k: back(v) for k, v in o.items()}
+        if isinstance(o, list):
+            return [back(v) for v in o]
+        if o == "inf":
+            return math.inf
+        if o == "-inf":
+            return -math.inf
+        return o
+
+    return back(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
+def remove_stale_temp(folder: str | Path) -> int:
+    """Delete ``*.tmp`` files left below ``folder`` by a killed writer; returns how many."""
+    n = 0
+    for p in Path(folder).rglob(f"*{TMP_SUFFIX}"):
+        try:
+            p.unlink()
+            n += 1
+        except OSError:
+            pass
+    return n

@@ -1,0 +1,141 @@
+"""Design and tabulation of the reference drag profile D*(t).
+
+The paper takes its profile from a paper we do not have, so it is designed
+here: the nominal vehicle flies a bank linear in speed,
+sigma(v) = sigma_hi + (sigma_lo - sigma_hi) (v0 - v)/(v0 - vf), and the two
+bank values are found with scipy so that it reaches the terminal altitude and
+downrange of Table 1 at V_f.  Along that trajectory the table holds
+D* (Eq. 7), dD*/dt = p (Eq. 14) and d2D*/dt2 = f + g0 cos(sigma) (Eq. 15),
+evaluated from the nominal states (exact for the nominal plant, where the
+uncertainty terms vanish), not by differencing samples.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from entryguide.core import layout as ly
+from entryguide.core.atmosphere import gravity
+from entryguide.core.drag import control_gain_g0, drag_accel_f
+from entryguide.core.loop import fly
+from entryguide.model import Factors, OpenLoop, Setup, initial_state, parameter_vector
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A tabulated reference: uniform grid ``t_s = k dt_s``; SI arrays."""
+
+    dt_s: float
+    table: np.ndarray  #: (n, N_REF): D* m/s^2, dD*/dt m/s^3, d2D*/dt2 m/s^4, cos(bank)
+    bank_high_deg: float  #: designed linear profile, bank at V0, deg
+    bank_low_deg: float  #: bank at V_f, deg
+    downrange_error_km: float  #: terminal miss of the designed nominal flight, km
+    altitude_error_km: float  #: km
+    t_final_s: float
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return np.arange(self.table.shape[0]) * self.dt_s
+
+    def to_frame(self):
+        """The profile and its bank history as a DataFrame (units in column names)."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            {
+                "t_s": self.time_s,
+                "drag_ref_ms2": self.table[:, ly.REF_DRAG],
+                "drag_rate_ref_ms3": self.table[:, ly.REF_DRAG_RATE],
+                "drag_accel_ref_ms4": self.table[:, ly.REF_DRAG_ACCEL],
+                "bank_deg": np.degrees(np.arccos(np.clip(self.table[:, ly.REF_COS_BANK], -1.0, 1.0))),
+            }
+        )
+
+
+_DUMMY_REF = np.zeros((2, ly.N_REF))
+
+
+def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float, record: bool):
+    e = setup.entry
+    ol = OpenLoop(
+        bank_at_v_high_deg=bank_high_deg,
+        bank_at_v_low_deg=bank_low_deg,
+        v_high_ms=e.speed_kms * 1e3,
+        v_low_ms=setup.targets.speed_final_ms,
+    )
+    prm = parameter_vector(setup, Factors(), ol, ref_dt=dt)
+    out = np.zeros(ly.N_OUT)
+    n_max = int(setup.targets.time_limit_s / dt) + 4 if record else 0
+    traj = np.zeros((n_max, ly.N_RECORD))
+    n = fly(initial_state(setup), prm, ly.LAW_OPEN_LINEAR, _DUMMY_REF, dt, 1 if record else 0, traj, out)
+    return prm, out, traj[:n]
+
+
+def terminal_errors_km(setup: Setup, out: np.ndarray) -> tuple[float, float]:
+    """(downrange error, altitude error) of a result vector against Table 1, km."""
+    s_km = out[ly.O_Y0 + ly.Y_S] / 1e3
+    h_km = out[ly.O_Y0 + ly.Y_R] / 1e3 - setup.planet.radius_km
+    return s_km - setup.targets.downrange_km, h_km - setup.targets.altitude_final_km
+
+
+def design_bank_profile(setup: Setup, dt: float) -> tuple[float, float, float, float]:
+    """Solve for the linear bank profile hitting Table 1's terminal h and s.
+
+    Returns (bank_high_deg, bank_low_deg, downrange_error_km, altitude_error_km).
+    """
+
+    def residual(x):
+        _, out, _ = _fly_linear(setup, x[0], x[1], dt, record=False)
+        if out[ly.O_STATUS] != ly.STATUS_OK:
+            return np.array([1e3, 1e3])
+        return np.array(terminal_errors_km(setup, out))
+
+    best = None
+    for guess in ((60.0, 60.0), (90.0, 30.0), (30.0, 90.0)):
+        sol = least_squares(residual, guess, bounds=([0.0, 0.0], [180.0, 180.0]), xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        if best is None or sol.cost < best.cost:
+            best = sol
+        if np.max(np.abs(sol.fun)) < 1e-4:
+            break
+    return float(best.x[0]), float(best.x[1]), float(best.fun[0]), float(best.fun[1])
+
+
+def tabulate(setup: Setup, traj: np.ndarray, prm: np.ndarray) -> np.ndarray:
+    """D*, dD*/dt, d2D*/dt2 and cos(bank) at the recorded nominal states (Eq. 7, 14, 15)."""
+    table = np.empty((traj.shape[0], ly.N_REF))
+    hs = prm[ly.P_HS]
+    for k in range(traj.shape[0]):
+        r = traj[k, 1 + ly.Y_R]
+        v = traj[k, 1 + ly.Y_V]
+        gam = traj[k, 1 + ly.Y_GAMMA]
+        drag = traj[k, ly.R_AUX0 + ly.A_DRAG]
+        lift = traj[k, ly.R_AUX0 + ly.A_LIFT]
+        cos_bank = traj[k, ly.R_AUX0 + ly.A_COS_BANK]
+        g = gravity(r, prm[ly.P_MU])
+        table[k, ly.REF_DRAG] = drag
+        table[k, ly.REF_DRAG_RATE] = traj[k, ly.R_AUX0 + ly.A_DRAG_RATE]
+        table[k, ly.REF_DRAG_ACCEL] = drag_accel_f(drag, v, gam, r, g, hs) + control_gain_g0(
+            drag, lift, v, gam, g, hs
+        ) * cos_bank
+        table[k, ly.REF_COS_BANK] = cos_bank
+    return table
+
+
+def build_reference(setup: Setup) -> Reference:
+    """Design the bank profile and tabulate the reference on a grid of half the RK4 step."""
+    return _build_reference_cached(setup)
+
+
+@lru_cache(maxsize=8)
+def _build_reference_cached(setup: Setup) -> Reference:
+    ref_dt = 0.5 * setup.numerics.step_s
+    hi, lo, _, _ = design_bank_profile(setup, ref_dt)
+    prm, out, traj = _fly_linear(setup, hi, lo, ref_dt, record=True)
+    # the last recorded row is the located terminal point, off the uniform grid
+    grid = traj[:-1]
+    de, ae = terminal_errors_km(setup, out)
+    return Reference(ref_dt, tabulate(setup, grid, prm), hi, lo, de, ae, float(out[ly.O_T_FINAL]))

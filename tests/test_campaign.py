@@ -1,0 +1,200 @@
+"""Campaigns: sampling, pairing, determinism across workers, resume, faults, summaries."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from entryguide.campaign import (
+    CampaignError,
+    _unit_draws,
+    factors_from_unit,
+    part_path,
+    plan_with,
+    run_campaign,
+    sample_factors,
+)
+from entryguide.config import config_from_dict
+from entryguide.io import read_parquet
+from entryguide.model import Config, Dispersion, MonteCarlo
+from entryguide.stats import describe
+
+FACTORS = ["mass_factor", "density_factor", "cl_factor", "cd_factor"]
+
+
+def small_config(runs=40, chunk=10, **mc):
+    return config_from_dict({"montecarlo": {"runs": runs, "chunk_size": chunk, **mc}})
+
+
+def _run(tmp_path, name, config, workers, **kw):
+    return run_campaign(plan_with(config, **kw), tmp_path / name, workers=workers, progress=False)
+
+
+# ------------------------------------------------------------------ sampling --
+
+def test_table2_draws_respect_bounds_and_are_uniform():
+    df = sample_factors(small_config(runs=4000))
+    for col, half in zip(FACTORS, (0.05, 0.20, 0.30, 0.30)):
+        x = df[col].to_numpy()
+        assert x.min() >= 1 - half and x.max() <= 1 + half
+        assert stats.kstest((x - (1 - half)) / (2 * half), "uniform").pvalue > 1e-3
+
+
+def test_truncated_normal_is_truly_truncated_not_clipped():
+    d = Dispersion("truncnormal", low_pct=-10.0, high_pct=15.0, mean_pct=0.0, sigma_pct=10.0)
+    u, _ = _unit_draws(MonteCarlo(runs=20000, seed=3), 1)
+    f = factors_from_unit(u[:, 0], d)
+    assert f.min() >= 0.90 and f.max() <= 1.15
+    # clipping would pile mass on the bounds; truncation does not
+    assert np.mean(f < 0.9005) < 0.002 and np.mean(f > 1.1495) < 0.002
+    ref = stats.truncnorm(-1.0, 1.5, loc=0.0, scale=10.0)
+    assert stats.kstest((f - 1.0) * 100.0, ref.cdf).pvalue > 1e-3
+
+
+def test_normal_dispersion_matches_its_moments():
+    d = Dispersion("normal", mean_pct=2.0, sigma_pct=5.0)
+    u, _ = _unit_draws(MonteCarlo(runs=20000, seed=4), 1)
+    f = factors_from_unit(u[:, 0], d)
+    assert f.mean() == pytest.approx(1.02, abs=0.002) and f.std() == pytest.approx(0.05, rel=0.03)
+
+
+def test_latin_hypercube_has_one_draw_per_stratum():
+    u, seeds = _unit_draws(MonteCarlo(runs=64, seed=5, sampling="lhs"), 4)
+    for j in range(4):
+        assert sorted(np.floor(u[:, j] * 64).astype(int)) == list(range(64))
+    assert (seeds == 5).all()
+
+
+def test_sobol_draws_are_reproducible_and_in_range():
+    a, _ = _unit_draws(MonteCarlo(runs=100, seed=6, sampling="sobol"), 4)
+    b, _ = _unit_draws(MonteCarlo(runs=100, seed=6, sampling="sobol"), 4)
+    assert np.array_equal(a, b) and a.min() > 0 and a.max() < 1
+
+
+def test_per_run_seed_reproduces_the_draw_and_does_not_depend_on_run_count():
+    small = sample_factors(small_config(runs=10))
+    large = sample_factors(small_config(runs=30))
+    pd.testing.assert_frame_equal(small, large.iloc[:10])
+    seed = int(small["seed"].iloc[7])
+    u = np.random.default_rng(np.uint64(seed)).random(4)
+    assert small["mass_factor"].iloc[7] == pytest.approx(0.95 + 0.10 * u[0], rel=1e-15)
+
+
+# ---------------------------------------------------------------- execution --
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("base")
+    return _run(folder, "c", small_config(), workers=1)
+
+
+def test_laws_fly_the_same_draws(baseline):
+    runs = baseline.runs
+    a = runs[runs["law"] == "nussbaum"].set_index("run")[FACTORS]
+    b = runs[runs["law"] == "hgogl"].set_index("run")[FACTORS]
+    pd.testing.assert_frame_equal(a, b)
+    assert not np.array_equal(
+        runs[runs["law"] == "nussbaum"]["downrange_error_km"], runs[runs["law"] == "hgogl"]["downrange_error_km"]
+    )
+
+
+def test_results_identical_whatever_the_worker_count(tmp_path, baseline):
+    two = _run(tmp_path, "w2", small_config(), workers=2)
+    pd.testing.assert_frame_equal(baseline.runs, two.runs)
+    pd.testing.assert_frame_equal(baseline.summary, two.summary)
+
+
+def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
+    folder = baseline.folder
+    runs = read_parquet(folder / "runs.parquet")
+    required = {"law", "run", "seed", *FACTORS, "status", "t_final_s", "h_final_km", "downrange_km",
+                "downrange_error_km", "altitude_error_km", "crossrange_km", "saturation_time_s",
+                "max_abs_drag_error_ms2"}
+    assert required <= set(runs.columns)
+    assert len(runs) == 80 and not runs.duplicated(["law", "run"]).any()
+    summary = pd.read_csv(folder / "summary.csv")
+    for _, row in summary.iterrows():
+        ok = runs[(runs["law"] == row["law"]) & (runs["status"] == "ok")][row["quantity"]].to_numpy()
+        expected = describe(ok)
+        for key, value in expected.items():
+            assert row[key] == pytest.approx(value, rel=1e-12, abs=1e-12), key
+        assert row["n_ok"] == len(ok)
+    manifest = (folder / "manifest.json").read_text()
+    for key in ("entryguide_version", "root_seed", "workers", "wall_time_s", "runs_per_s", "config"):
+        assert f'"{key}"' in manifest
+    assert "| Minimum |" in (folder / "summary.md").read_text()
+
+
+def test_existing_campaign_folder_is_refused_without_resume(baseline):
+    with pytest.raises(CampaignError, match="--resume"):
+        run_campaign(plan_with(small_config()), baseline.folder, workers=1, progress=False)
+
+
+def test_non_nominal_statuses_are_recorded_not_raised(tmp_path):
+    cfg = config_from_dict({
+        "montecarlo": {"runs": 30, "chunk_size": 10, "laws": ["hgogl"]},
+        "dispersions": {"density": {"distribution": "uniform", "low_pct": -70.0, "high_pct": 200.0}},
+    })
+    res = _run(tmp_path, "x", cfg, workers=2)
+    counts = res.runs["status"].value_counts()
+    assert counts.sum() == 30 and counts.get("ground_impact", 0) > 0 and counts.get("ok", 0) > 0
+    row = res.summary.iloc[0]
+    assert row["n_ground_impact"] == counts["ground_impact"]
+
+
+def test_killed_worker_is_replaced_and_no_run_is_lost(tmp_path, monkeypatch, baseline):
+    monkeypatch.setenv("ENTRYGUIDE_TEST_KILL_WORKER_AT", "25")
+    monkeypatch.setenv("ENTRYGUIDE_TEST_KILL_MARKER", str(tmp_path / "killed"))
+    res = _run(tmp_path, "k", small_config(), workers=2)
+    assert (tmp_path / "killed").exists()
+    pd.testing.assert_frame_equal(baseline.runs, res.runs)
+
+
+def test_corrupted_part_is_detected_and_reflown_on_resume(tmp_path, baseline):
+    res = _run(tmp_path, "c", small_config(), workers=1)
+    part = part_path(res.folder, "hgogl", 10, 20)
+    data = part.read_bytes()
+    part.write_bytes(data[: len(data) // 2])  # a truncated part, as a kill mid-write without rename would
+    again = run_campaign(plan_with(small_config()), res.folder, workers=2, resume=True, progress=False)
+    assert again.manifest["runs_flown_this_invocation"] == 10
+    pd.testing.assert_frame_equal(baseline.runs, again.runs)
+
+
+def _cli(*args, env=None):
+    return [sys.executable, "-m", "entryguide", *args]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kill_after_parts", [1, 7, 19])
+def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, kill_after_parts):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[montecarlo]\nruns = 600\nchunk_size = 20\n")
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(_cli("montecarlo", "--config", str(cfg), "--out", str(out), "--workers", "2",
+                                 "--no-progress"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if len(list((out / "parts").rglob("*.parquet"))) >= kill_after_parts if (out / "parts").exists() else False:
+            break
+        time.sleep(0.002)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "manifest.json").exists(), "campaign finished before the kill"
+    done = subprocess.run(_cli("montecarlo", "--resume", "--out", str(out), "--no-progress"), capture_output=True,
+                          text=True)
+    assert done.returncode == 0, done.stderr
+    ref = subprocess.run(_cli("montecarlo", "--config", str(cfg), "--out", str(tmp_path / "ref"), "--workers", "1",
+                              "--no-progress"), capture_output=True, text=True)
+    assert ref.returncode == 0, ref.stderr
+    a = read_parquet(out / "runs.parquet")
+    b = read_parquet(tmp_path / "ref" / "runs.parquet")
+    assert len(a) == 1200 and not a.duplicated(["law", "run"]).any()
+    pd.testing.assert_frame_equal(a, b)
+    assert (out / "summary.csv").read_text() == (tmp_path / "ref" / "summary.csv").read_text()

@@ -1,0 +1,123 @@
+"""The command line: reports, JSON, files, clean errors with exit code 2."""
+import json
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from entryguide.cli import app
+
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, list(args))
+
+
+def test_single_report_prints_the_terminal_figures():
+    r = invoke("single", "--law", "nussbaum")
+    assert r.exit_code == 0, r.output
+    for text in ("status               ok", "downrange error", "altitude error", "final time", "time in saturation",
+                 "max |drag error|"):
+        assert text in r.output
+
+
+def test_single_json_has_the_documented_keys():
+    r = invoke("single", "--law", "hgogl", "--json", "--density-factor", "0.9")
+    assert r.exit_code == 0, r.output
+    obj = json.loads(r.output)
+    for key in ("status", "t_final_s", "h_final_km", "downrange_km", "downrange_error_km", "altitude_error_km",
+                "lon_deg", "lat_deg"):
+        assert key in obj
+    assert obj["density_factor"] == 0.9
+    assert obj["downrange_error_km"] == pytest.approx(obj["downrange_km"] - 723.32, abs=1e-12)
+
+
+def test_single_out_writes_trajectory_with_units_in_columns(tmp_path):
+    r = invoke("single", "--law", "nussbaum", "--out", str(tmp_path))
+    assert r.exit_code == 0, r.output
+    df = pd.read_parquet(tmp_path / "trajectory.parquet")
+    for col in ("t_s", "h_km", "v_kms", "gamma_deg", "lon_deg", "lat_deg", "downrange_km", "drag_ms2",
+                "drag_ref_ms2", "drag_rate_ms3", "drag_rate_hat_ms3", "bank_deg", "x0_integral_ms", "x2_hat_ms3",
+                "u_aux", "nussbaum_x"):
+        assert col in df.columns
+    assert df["t_s"].is_monotonic_increasing
+    assert df["bank_deg"].between(0, 180).all()
+    ref = pd.read_parquet(tmp_path / "reference.parquet")
+    assert {"t_s", "drag_ref_ms2", "bank_deg"} <= set(ref.columns)
+
+
+def test_open_loop_constant_bank():
+    r = invoke("single", "--law", "open-loop", "--bank-deg", "50", "--json")
+    assert r.exit_code == 0
+    assert json.loads(r.output)["status"] == "ok"
+
+
+@pytest.mark.parametrize(
+    "args,fragment",
+    [
+        (["single", "--mass-factor", "-1"], "--mass-factor"),
+        (["single", "--cd-factor", "0"], "--cd-factor"),
+        (["single", "--law", "open-loop", "--bank-deg", "200"], "--bank-deg"),
+        (["single", "--law", "nussbaum", "--bank-deg", "20"], "--bank-deg"),
+        (["single", "--law", "foo"], "--law"),
+        (["montecarlo", "--runs", "0", "--out", "OUT"], "montecarlo.runs"),
+        (["montecarlo", "--runs", "5", "--law", "bogus", "--out", "OUT"], "--law"),
+        (["montecarlo", "--runs", "5", "--workers", "0", "--out", "OUT"], "--workers"),
+        (["montecarlo", "--resume"], "--resume"),
+        (["single", "--from", "NOWHERE", "--run", "1"], "--from"),
+    ],
+)
+def test_bad_input_exits_2_naming_the_field(tmp_path, args, fragment):
+    args = [str(tmp_path / "out") if a == "OUT" else str(tmp_path / "nowhere") if a == "NOWHERE" else a for a in args]
+    r = invoke(*args)
+    assert r.exit_code == 2, r.output
+    assert fragment in r.output
+    assert "Traceback" not in r.output
+    assert not (tmp_path / "out" / "runs.parquet").exists()
+    assert not (tmp_path / "out" / "manifest.json").exists()
+
+
+def test_bad_config_file_exits_2_with_file_and_line(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[montecarlo]\nruns = 10\n[dispersions.cl]\nlow_pct = 40.0\nhigh_pct = 30.0\n")
+    r = invoke("montecarlo", "--config", str(cfg), "--out", str(tmp_path / "o"))
+    assert r.exit_code == 2
+    assert "bad.toml:3" in r.output and "dispersions.cl" in r.output
+    assert not (tmp_path / "o" / "runs.parquet").exists()
+
+
+def test_montecarlo_then_refly_a_run_exactly(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[montecarlo]\nruns = 12\nchunk_size = 5\n")
+    r = invoke("montecarlo", "--config", str(cfg), "--out", str(tmp_path / "mc"), "--no-progress")
+    assert r.exit_code == 0, r.output
+    assert r.output.splitlines()[0] == f"campaign folder: {tmp_path / 'mc'}"
+    assert "Standard deviation" in r.output
+    for law in ("nussbaum", "hgogl"):
+        rr = invoke("single", "--from", str(tmp_path / "mc"), "--run", "7", "--law", law, "--json")
+        assert rr.exit_code == 0, rr.output
+        obj = json.loads(rr.output)
+        assert obj["matches_stored_run"] is True
+        stored = pd.read_parquet(tmp_path / "mc" / "runs.parquet")
+        row = stored[(stored["law"] == law) & (stored["run"] == 7)].iloc[0]
+        assert obj["downrange_error_km"] == row["downrange_error_km"]
+    bad = invoke("single", "--from", str(tmp_path / "mc"), "--run", "12")
+    assert bad.exit_code == 2 and "--run" in bad.output
+
+
+def test_resume_with_different_options_is_refused(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[montecarlo]\nruns = 6\nchunk_size = 3\n")
+    assert invoke("montecarlo", "--config", str(cfg), "--out", str(tmp_path / "mc"), "--no-progress").exit_code == 0
+    r = invoke("montecarlo", "--resume", "--out", str(tmp_path / "mc"), "--seed", "5")
+    assert r.exit_code == 2 and "differ" in r.output
+    ok = invoke("montecarlo", "--resume", "--out", str(tmp_path / "mc"), "--no-progress")
+    assert ok.exit_code == 0, ok.output
+    assert "nothing left to fly" in ok.output
+
+
+def test_reference_export(tmp_path):
+    r = invoke("reference", "--out", str(tmp_path / "ref.parquet"))
+    assert r.exit_code == 0, r.output
+    assert len(pd.read_parquet(tmp_path / "ref.parquet")) > 1000
