@@ -12,7 +12,7 @@ uncertainty terms vanish), not by differencing samples.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -59,13 +59,14 @@ class Reference:
 _DUMMY_REF = np.zeros((2, ly.N_REF))
 
 
-def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float, record: bool):
+def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float, record: bool,
+                v_low_ms: float | None = None):
     e = setup.entry
     ol = OpenLoop(
         bank_at_v_high_deg=bank_high_deg,
         bank_at_v_low_deg=bank_low_deg,
         v_high_ms=e.speed_kms * 1e3,
-        v_low_ms=setup.targets.speed_final_ms,
+        v_low_ms=v_low_ms or setup.targets.speed_final_ms,
     )
     prm = parameter_vector(setup, Factors(), ol, ref_dt=dt)
     out = np.zeros(ly.N_OUT)
@@ -134,7 +135,11 @@ def build_reference(setup: Setup) -> Reference:
 def _build_reference_cached(setup: Setup) -> Reference:
     ref_dt = 0.5 * setup.numerics.step_s
     hi, lo, _, _ = design_bank_profile(setup, ref_dt)
-    prm, out, traj = _fly_linear(setup, hi, lo, ref_dt, record=True)
+    _, out, _ = _fly_linear(setup, hi, lo, ref_dt, record=False)
+    # the table continues the same flight (same bank law) below V_f, down to V_f/2 or the
+    # ground, so that vehicles slower than nominal still have a reference to track
+    extended = replace(setup, targets=replace(setup.targets, speed_final_ms=0.5 * setup.targets.speed_final_ms))
+    prm, _, traj = _fly_linear(extended, hi, lo, ref_dt, record=True, v_low_ms=setup.targets.speed_final_ms)
     # the last recorded row is the located terminal point, off the uniform grid
     grid = traj[:-1]
     de, ae = terminal_errors_km(setup, out)
