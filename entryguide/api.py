@@ -82,9 +82,16 @@ def _matches(flight: Flight, stored: dict) -> bool:
     return True
 
 
+def _finite_or_none(v):
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
 def single_json(flight: Flight, stored: dict | None = None) -> dict:
-    """The `--json` object: terminal values, law and factors (and the match with a stored run)."""
-    obj = {k: flight.terminal[k] for k in SINGLE_JSON_KEYS}
+    """The `--json` object: terminal values, law and factors (and the match with a stored run).
+
+    Non-finite values (e.g. the activation time of a run that never activated) are null.
+    """
+    obj = {k: _finite_or_none(flight.terminal[k]) for k in SINGLE_JSON_KEYS}
     obj["law"] = flight.law
     obj.update({f"{k}_factor": v for k, v in dataclasses.asdict(flight.factors).items()})
     if stored is not None:
@@ -188,20 +195,22 @@ def campaign_report(result) -> str:
 
 
 def compare_laws(config_path, laws, runs, seed, workers, out, progress, command, echo=print) -> Path:
+    """Paired campaign, nominal flights of every law, then the report."""
     from entryguide.campaign import default_folder
-    from entryguide.report import build_report
+    from entryguide.report import build_report, store_nominal
 
     folder = Path(out) if out is not None else default_folder("compare")
     result = montecarlo(config_path, runs, laws, seed, workers, folder, False, False, progress, command, echo)
     echo(campaign_report(result))
+    store_nominal(folder, result.plan.config.setup, list(result.plan.laws))  # single-case observer epsilon
     build_report(folder, command)
     return folder
 
 
-def rebuild_report(folder, command) -> None:
+def rebuild_report(folder, command, fly_nominal: bool = False) -> None:
     from entryguide.report import build_report
 
-    build_report(Path(folder), command)
+    build_report(Path(folder), command, fly_nominal)
 
 
 __all__ = ["single", "refly", "montecarlo", "compare_laws", "rebuild_report", "export_reference", "np"]

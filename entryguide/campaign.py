@@ -35,6 +35,7 @@ from entryguide import __version__
 from entryguide.config import config_from_dict, config_to_dict
 from entryguide.core import layout as ly
 from entryguide.io import (
+    OutputError,
     read_json,
     read_parquet,
     parquet_metadata,
@@ -163,7 +164,7 @@ def _part_is_valid(path: Path, plan: Plan, law: str, start: int, stop: int, with
     except Exception:  # truncated, corrupted, unreadable: fly it again
         return False
     if not with_runs:
-        return set(df["run"].unique()) <= set(range(start, stop))
+        return set(df["run"].unique()) == set(range(start, stop))  # every run of the chunk has its history
     return (
         len(df) == stop - start
         and (df["law"] == law).all()
@@ -222,15 +223,14 @@ def _runs_frame(setup: Setup, law: str, draws: pd.DataFrame, out: np.ndarray) ->
     return df
 
 
-def _trajectory_frame(setup: Setup, law: str, start: int, traj: list[np.ndarray]) -> pd.DataFrame:
+def _trajectory_frame(setup: Setup, start: int, traj: list[np.ndarray]) -> pd.DataFrame:
+    """Time histories of a chunk; the law is the hive partition key (folder law=<law>), not a column."""
     frames = []
     for j, rows in enumerate(traj):
         f = trajectory_frame(setup, rows)
         f.insert(0, "run", np.int64(start + j))
         frames.append(f)
-    df = pd.concat(frames, ignore_index=True)
-    df.insert(0, "law", law)
-    return df
+    return pd.concat(frames, ignore_index=True)
 
 
 def git_revision() -> str | None:
@@ -252,15 +252,21 @@ def prepare_folder(folder: Path, plan: Plan, resume: bool) -> Plan:
         return stored
     if plan_file.exists() or (folder / MANIFEST_FILE).exists():
         raise CampaignError(f"--out: {folder} already holds a campaign; add --resume to complete it or pick another folder")
+    if folder.exists() and not folder.is_dir():
+        raise CampaignError(f"--out: {folder} is a file, not a folder")
     if folder.exists() and any(folder.iterdir()):
         raise CampaignError(f"--out: {folder} exists and is not empty; pick a new or empty folder")
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(exc.errno, f"--out: cannot create {folder}: {exc.strerror or exc}") from None
     write_json({"entryguide_version": __version__, "fingerprint": plan.fingerprint, "plan": plan.to_dict()}, plan_file)
     return plan
 
 
 @dataclass
 class CampaignResult:
+    plan: Plan
     folder: Path
     runs: pd.DataFrame
     summary: pd.DataFrame
@@ -273,12 +279,15 @@ def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, res
     from tqdm import tqdm
 
     folder = Path(folder)
-    plan = prepare_folder(folder, plan, resume)
-    workers = workers or usable_cores()
-    remove_stale_temp(folder)
+    if resume:
+        plan = prepare_folder(folder, plan, resume=True)
     config = plan.config
     setup = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
-    reference = build_reference(setup)
+    reference = build_reference(setup)  # a configuration without a reference fails before any output
+    if not resume:
+        plan = prepare_folder(folder, plan, resume=False)
+    workers = workers or usable_cores()
+    remove_stale_temp(folder)
     draws = sample_factors(config)
     factor_cols = [f"{n}_factor" for n in FACTOR_NAMES]
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
@@ -300,7 +309,7 @@ def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, res
     def store(law, start, stop, out, traj):
         meta = {"fingerprint": plan.fingerprint, "law": law, "start": start, "stop": stop}
         if traj is not None:
-            write_parquet(_trajectory_frame(setup, law, start, traj), trajectory_part_path(folder, law, start, stop), meta)
+            write_parquet(_trajectory_frame(setup, start, traj), trajectory_part_path(folder, law, start, stop), meta)
         # the runs part is written last: it is the chunk's commit marker
         write_parquet(_runs_frame(setup, law, draws.iloc[start:stop], out), part_path(folder, law, start, stop), meta)
 
@@ -351,8 +360,9 @@ def _run_pool(todo, workers, setup, reference, traj_step, factors, store, bar) -
             bar.write(f"a worker process died; restarting the pool and re-flying {len(pending)} unfinished chunks")
             continue
         except BaseException:
+            procs = list((getattr(pool, "_processes", None) or {}).values())
             pool.shutdown(wait=False, cancel_futures=True)
-            for proc in list(getattr(pool, "_processes", {}).values()):
+            for proc in procs:  # do not leave workers flying chunks nobody will store
                 proc.terminate()
             raise
         pool.shutdown(wait=True)
@@ -374,8 +384,7 @@ def _assemble(plan: Plan, folder: Path, setup: Setup, reference: Reference, work
                             f"{len(plan.laws) * plan.runs}")
     summary = summary_table(runs, list(plan.laws))
     write_parquet(runs, folder / "runs.parquet", {"fingerprint": plan.fingerprint})
-    summary.to_csv(tmp := folder / "summary.csv.building", index=False)
-    os.replace(tmp, folder / "summary.csv")
+    write_text(summary.to_csv(index=False), folder / "summary.csv")
     write_text(summary_markdown(summary), folder / "summary.md")
     import numba
     import scipy
@@ -415,7 +424,7 @@ def _assemble(plan: Plan, folder: Path, setup: Setup, reference: Reference, work
         },
     }
     write_json(manifest, folder / MANIFEST_FILE)
-    return CampaignResult(folder, runs, summary, manifest)
+    return CampaignResult(plan, folder, runs, summary, manifest)
 
 
 def load_campaign(folder: str | Path) -> tuple[Plan, pd.DataFrame, dict]:

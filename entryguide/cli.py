@@ -146,13 +146,15 @@ def compare_laws(
 @app.command()
 def report(
     folder: Path = typer.Argument(..., help="A finished campaign folder."),
+    fly_nominal: bool = typer.Option(False, "--fly-nominal", help="Fly and store the nominal cases first "
+                                     "(for a folder made by `montecarlo`)."),
     debug: bool = DebugOpt,
 ):
-    """Rebuild the comparison report of an existing campaign folder (flies only the nominal cases)."""
+    """Rebuild the comparison report of an existing campaign folder, without flying anything."""
     with _guard(debug):
         from entryguide import api
 
-        api.rebuild_report(folder, _command_line())
+        api.rebuild_report(folder, _command_line(), fly_nominal)
         typer.echo(f"report: {folder / 'report.md'} and {folder / 'report.html'}")
 
 

@@ -48,6 +48,7 @@ SETUP_SECTIONS = {
 TOP_LEVEL = tuple(SETUP_SECTIONS) + ("montecarlo", "dispersions")
 SAFEGUARD_PRESETS = {"default": Safeguards(), "paper-literal": Safeguards.paper_literal()}
 RK4_STABLE = 2.5  # |lambda| dt below the real-axis RK4 stability limit 2.785, with margin
+MAX_STEPS = 2e6  # steps of one flight up to its time limit (bounds the cost of a run)
 
 
 class ConfigError(ValueError):
@@ -178,6 +179,13 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
         raise ConfigError("safeguards.damping_gain_cap_per_s",
                           f"k + cap = {n.k + sg.damping_gain_cap_per_s:g} 1/s is too stiff for step_s = {dt:g} s",
                           where("safeguards", "damping_gain_cap_per_s"))
+    steps = setup.targets.time_limit_s / dt
+    if steps > MAX_STEPS:
+        raise ConfigError("numerics.step_s", f"targets.time_limit_s / step_s = {steps:.3g} steps; at most {MAX_STEPS:.0e} "
+                          "(raise the step or lower the time limit)", where("numerics", "step_s"))
+    if setup.numerics.record_step_s < dt:
+        raise ConfigError("numerics.record_step_s", f"must be >= numerics.step_s = {dt:g} s",
+                          where("numerics", "record_step_s"))
     if setup.targets.speed_final_ms >= setup.entry.speed_kms * 1e3:
         raise ConfigError("targets.speed_final_ms", "must be below the entry speed", where("targets", "speed_final_ms"))
 
@@ -209,11 +217,14 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None) -> C
             raise ConfigError(key, f"unknown section{_hint(key, TOP_LEVEL)}; allowed: {list(TOP_LEVEL)}", loc.where(key))
     parts = {}
     for section, cls in SETUP_SECTIONS.items():
-        values = dict(data.get(section, {}))
+        values = data.get(section, {})
+        if not isinstance(values, dict):
+            raise ConfigError(section, f"must be a table ([{section}]), got {values!r}", loc.where(section))
+        values = dict(values)
         start = getattr(base.setup, section)
         if section == "safeguards" and "preset" in values:
             preset = values.pop("preset")
-            if preset not in SAFEGUARD_PRESETS:
+            if not isinstance(preset, str) or preset not in SAFEGUARD_PRESETS:
                 raise ConfigError("safeguards.preset", f"unknown value {preset!r}{_hint(str(preset), SAFEGUARD_PRESETS)}; "
                                   f"allowed: {list(SAFEGUARD_PRESETS)}", loc.where("safeguards", "preset"))
             start = SAFEGUARD_PRESETS[preset]
@@ -230,6 +241,8 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None) -> C
             raise ConfigError(f"dispersions.{name}", f"unknown factor{_hint(name, FACTOR_NAMES)}; allowed: {list(FACTOR_NAMES)}",
                               loc.where(f"dispersions.{name}"))
         # a dispersion given in the file replaces the default one whole
+        if not isinstance(values, dict):
+            raise ConfigError(f"dispersions.{name}", f"must be a table, got {values!r}", loc.where(f"dispersions.{name}"))
         d = build_dataclass(Dispersion, values, f"dispersions.{name}", Dispersion(), loc)
         validate_dispersion(name, d, loc.where(f"dispersions.{name}"))
         dispersions[name] = d

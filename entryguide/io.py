@@ -20,6 +20,9 @@ TMP_SUFFIX = ".tmp"
 class OutputError(OSError):
     """The output folder cannot be written (read-only, full disk, ...)."""
 
+    def __str__(self) -> str:
+        return str(self.strerror)
+
 
 def _fsync_dir(path: Path) -> None:
     try:

@@ -18,6 +18,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import least_squares
 
+from entryguide.config import ConfigError
 from entryguide.core import layout as ly
 from entryguide.core.atmosphere import gravity
 from entryguide.core.drag import control_gain_g0, drag_accel_f
@@ -57,6 +58,14 @@ class Reference:
 
 
 _DUMMY_REF = np.zeros((2, ly.N_REF))
+REFERENCE_TOLERANCE_KM = 0.010  # the designed nominal flight must hit h_f and s_f within 10 m
+
+
+class ReferenceDesignError(ConfigError):
+    """The configuration admits no reference trajectory (a configuration error, exit code 2)."""
+
+
+
 
 
 def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float, record: bool,
@@ -139,8 +148,18 @@ def _build_reference_cached(setup: Setup) -> Reference:
     # the table continues the same flight (same bank law) below V_f, down to V_f/2 or the
     # ground, so that vehicles slower than nominal still have a reference to track
     extended = replace(setup, targets=replace(setup.targets, speed_final_ms=0.5 * setup.targets.speed_final_ms))
+    if out[ly.O_STATUS] != ly.STATUS_OK or not np.all(np.isfinite(terminal_errors_km(setup, out))):
+        status = ly.STATUS_NAMES[int(out[ly.O_STATUS])]
+        raise ReferenceDesignError(
+            "reference", f"no bank profile flies the nominal vehicle to V_f (best try ends '{status}' at "
+            f"t = {out[ly.O_T_FINAL]:.1f} s); check [entry], [targets], [vehicle] and [planet]")
     prm, _, traj = _fly_linear(extended, hi, lo, ref_dt, record=True, v_low_ms=setup.targets.speed_final_ms)
     # the last recorded row is the located terminal point, off the uniform grid
     grid = traj[:-1]
     de, ae = terminal_errors_km(setup, out)
+    if max(abs(de), abs(ae)) > REFERENCE_TOLERANCE_KM or traj.shape[0] < 3:
+        raise ReferenceDesignError(
+            "reference", f"no linear-in-speed bank profile in [0, 180] deg reaches the targets within "
+            f"{REFERENCE_TOLERANCE_KM * 1e3:g} m (best miss: downrange {de:+.3f} km, altitude {ae:+.3f} km); "
+            "check [entry], [targets], [vehicle] and [planet]")
     return Reference(ref_dt, tabulate(setup, grid, prm), hi, lo, de, ae, float(out[ly.O_T_FINAL]))

@@ -16,12 +16,12 @@ import numpy as np
 import pandas as pd
 
 from entryguide import __version__
-from entryguide.campaign import load_campaign
+from entryguide.campaign import CampaignError, load_campaign
 from entryguide.config import config_to_dict
-from entryguide.io import write_text
+from entryguide.io import parquet_metadata, read_parquet, write_parquet, write_text
 from entryguide.model import FACTOR_NAMES, Setup
 from entryguide.reference import build_reference
-from entryguide.simulate import campaign_setup, fly_entry
+from entryguide.simulate import fly_entry
 from entryguide.stats import QUANTITIES, STATISTICS, CAMPAIGN_STATUSES, describe, summary_table
 
 #: The paper's Table 3 (proposed law = nussbaum, "the law in [Yan]" = hgogl), km.
@@ -305,21 +305,47 @@ def config_toml(config) -> str:
     return "\n".join(lines) + "\n"
 
 
-def build_report(folder: Path, command: str = "") -> Path:
-    """Write report.md, report.html, config.toml and the figures into a finished campaign folder."""
+NOMINAL_DIR = "nominal"
+
+
+def store_nominal(folder: Path, setup: Setup, laws: list[str]) -> None:
+    """Fly the nominal case of every law (and the reference bank open loop) into folder/nominal/."""
+    reference = build_reference(setup)
+    step = setup.numerics.record_step_s
+    cases = [("reference", "open-loop")] + [(law, law) for law in laws]
+    for name, law in cases:
+        f = fly_entry(setup, law, reference=reference, record_step_s=step)
+        write_parquet(f.trajectory, Path(folder) / NOMINAL_DIR / f"{name}.parquet", {"terminal": f.terminal, "law": law})
+
+
+def load_nominal(folder: Path, laws: list[str]) -> tuple[dict, dict]:
+    """The stored nominal trajectories and terminal values; CampaignError if absent."""
+    trajectories, terminal = {}, {}
+    for name in ["reference"] + laws:
+        path = Path(folder) / NOMINAL_DIR / f"{name}.parquet"
+        if not path.exists():
+            raise CampaignError(f"{folder} holds no nominal flight of '{name}' (a montecarlo folder?); "
+                                f"add them with: entryguide report {folder} --fly-nominal")
+        trajectories[name] = read_parquet(path)
+        terminal[name] = parquet_metadata(path)["terminal"]
+    return trajectories, terminal
+
+
+def build_report(folder: Path, command: str = "", fly_nominal: bool = False) -> Path:
+    """Write report.md, report.html, config.toml and the figures into a finished campaign folder.
+
+    Nothing is flown: the nominal flights come from folder/nominal/ (written by
+    compare-laws), unless ``fly_nominal`` asks to fly and store them first.
+    """
     folder = Path(folder)
     plan, runs, manifest = load_campaign(folder)
     config = plan.config
     laws = list(plan.laws)
     setup = config.setup
-    reference = build_reference(setup)
-    step = setup.numerics.record_step_s
-    nominal = {"reference": fly_entry(setup, "open-loop", reference=reference, record_step_s=step).trajectory}
-    nominal_terminal = {}
-    for law in laws:
-        f = fly_entry(setup, law, reference=reference, record_step_s=step)
-        nominal[law] = f.trajectory
-        nominal_terminal[law] = f.terminal
+    ref_info = manifest["reference"]  # the reference designed when the campaign was flown
+    if fly_nominal:
+        store_nominal(folder, setup, laws)
+    nominal, nominal_terminal = load_nominal(folder, laws)
     summary = summary_table(runs, laws)
     write_text(config_toml(config), folder / "config.toml")
     figs = _figures(folder, setup, nominal, runs, laws)
@@ -353,9 +379,10 @@ def build_report(folder: Path, command: str = "") -> Path:
                                     f"lon {e.longitude_deg:g} deg, lat {e.latitude_deg:g} deg, heading {e.heading_deg:g} deg"],
         ["final state (Table 1)", f"V_f {t.speed_final_ms:g} m/s, h_f {t.altitude_final_km:g} km, "
                                   f"downrange {t.downrange_km:g} km"],
-        ["reference", f"bank linear in speed, {reference.bank_high_deg:.3f} deg at entry to "
-                      f"{reference.bank_low_deg:.3f} deg at V_f; nominal miss {reference.downrange_error_km * 1e3:.2g} m "
-                      f"downrange, {reference.altitude_error_km * 1e3:.2g} m altitude"],
+        ["reference", f"bank linear in speed, {ref_info['bank_at_entry_deg']:.3f} deg at entry to "
+                      f"{ref_info['bank_at_v_final_deg']:.3f} deg at V_f; nominal miss "
+                      f"{ref_info['nominal_downrange_error_km'] * 1e3:.2g} m downrange, "
+                      f"{ref_info['nominal_altitude_error_km'] * 1e3:.2g} m altitude"],
         ["nussbaum law", f"a {nu.alpha1:g}, b {nu.alpha2:g}, c {nu.alpha3:g}, eps0 {nu.eps0:g} s, tau {nu.tau:g} s, "
                          f"gamma_x {nu.gamma_x:g}, k {nu.k:g} 1/s"],
         ["hgogl law", f"k1 {k1:.6g} 1/s^2, k2 {k2:.6g} 1/s"],

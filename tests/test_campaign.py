@@ -198,3 +198,19 @@ def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, ki
     assert len(a) == 1200 and not a.duplicated(["law", "run"]).any()
     pd.testing.assert_frame_equal(a, b)
     assert (out / "summary.csv").read_text() == (tmp_path / "ref" / "summary.csv").read_text()
+
+
+def test_saved_trajectories_are_a_partitioned_dataset(tmp_path):
+    import pyarrow.dataset as ds
+
+    res = run_campaign(plan_with(small_config(runs=12, chunk=5), save_trajectories=True), tmp_path / "t", workers=2,
+                       progress=False)
+    dataset = ds.dataset(tmp_path / "t" / "trajectories", format="parquet", partitioning="hive")
+    one = dataset.to_table(filter=(ds.field("law") == "hgogl") & (ds.field("run") == 7)).to_pandas()
+    assert len(one) > 100
+    assert one["t_s"].is_monotonic_increasing
+    spacing = np.diff(one["t_s"].to_numpy()[:20])
+    assert np.allclose(spacing, 1.0)  # montecarlo.trajectory_step_s
+    row = res.runs[(res.runs["law"] == "hgogl") & (res.runs["run"] == 7)].iloc[0]
+    assert one["downrange_km"].iloc[-1] == pytest.approx(row["downrange_km"], abs=1e-9)  # ends at the located V_f
+    assert set(dataset.to_table(columns=["law"]).column("law").to_pylist()) == {"nussbaum", "hgogl"}

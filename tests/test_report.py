@@ -74,7 +74,16 @@ def test_report_says_what_was_flown_and_how_to_reproduce(report_dir):
     assert load_config(report_dir / "config.toml") == flown
 
 
-def test_report_rebuild_is_deterministic(report_dir):
+def test_report_rebuild_is_deterministic_and_flies_nothing(report_dir, monkeypatch):
+    import entryguide.reference as ref
+    import entryguide.simulate as sim
+
+    def no_flying(*args, **kwargs):
+        raise AssertionError("report must not fly")
+
+    for module, name in ((sim, "fly"), (sim, "fly_batch"), (ref, "fly")):
+        monkeypatch.setattr(module, name, no_flying)
+    ref._build_reference_cached.cache_clear()
     before = {p.name: p.read_bytes() for p in report_dir.glob("fig*.png")}
     md_before = (report_dir / "report.md").read_text()
     r = runner.invoke(app, ["report", str(report_dir)])
@@ -83,6 +92,16 @@ def test_report_rebuild_is_deterministic(report_dir):
     assert before == after
     strip = lambda t: t.split("This report was built by")[0]  # noqa: E731
     assert strip((report_dir / "report.md").read_text()) == strip(md_before)
+
+
+def test_report_of_a_montecarlo_folder_needs_fly_nominal(tmp_path):
+    out = tmp_path / "mc"
+    assert runner.invoke(app, ["montecarlo", "--runs", "6", "--out", str(out), "--no-progress"]).exit_code == 0
+    r = runner.invoke(app, ["report", str(out)])
+    assert r.exit_code == 2 and "--fly-nominal" in r.output
+    r = runner.invoke(app, ["report", str(out), "--fly-nominal"])
+    assert r.exit_code == 0, r.output
+    assert (out / "report.html").exists() and (out / "nominal" / "nussbaum.parquet").exists()
 
 
 def test_report_of_unfinished_folder_exits_2(tmp_path):

@@ -1,0 +1,299 @@
+"""Hostile input and process faults: every one runs or fails cleanly; no run lost or duplicated."""
+import dataclasses
+import errno
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from entryguide.campaign import plan_with, run_campaign
+from entryguide.cli import app
+from entryguide.config import SETUP_SECTIONS, ConfigError, config_from_dict, load_config
+from entryguide.model import Dispersion, MonteCarlo
+
+runner = CliRunner()
+
+# ------------------------------------------------------- hostile configs ----
+
+KNOWN = {name: [f.name for f in dataclasses.fields(cls)] for name, cls in SETUP_SECTIONS.items()}
+KNOWN["montecarlo"] = [f.name for f in dataclasses.fields(MonteCarlo)]
+DISPERSION_KEYS = [f.name for f in dataclasses.fields(Dispersion)]
+DEFAULTS = {name: {f.name: getattr(cls(), f.name) for f in dataclasses.fields(cls)}
+            for name, cls in {**SETUP_SECTIONS, "montecarlo": MonteCarlo}.items()}
+
+
+def plausible(default):
+    """A value near the default, so that many drawn configs are valid and actually fly."""
+    if isinstance(default, bool) or default is None or isinstance(default, (str, tuple)):
+        return st.just(default if not isinstance(default, tuple) else list(default))
+    if isinstance(default, int):
+        return st.integers(max(0, default // 2), default * 2 + 1)
+    if default == 0.0:
+        return st.floats(-5.0, 5.0)
+    return st.floats(0.7, 1.4).map(lambda f: default * f)
+
+scalars = st.one_of(
+    st.integers(min_value=-(2**63), max_value=2**63 - 1),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, 1, -1, 0.0, 1e-300, 1e300, 0.2, 0.425, 2.0, 10.0, 126.1, 503.0, 1e5]),
+    st.text(max_size=6),
+    st.sampled_from(["uniform", "normal", "truncnormal", "lhs", "sobol", "random", "smooth", "applied",
+                     "paper-literal", "nussbaum", "hgogl"]),
+    st.booleans(),
+    st.lists(st.sampled_from(["nussbaum", "hgogl", "open-loop", "x"]), max_size=3),
+)
+
+
+@st.composite
+def hostile_configs(draw):
+    data = {}
+    for _ in range(draw(st.integers(0, 4))):
+        kind = draw(st.integers(0, 9))
+        if kind == 0:  # unknown section or a scalar where a table belongs
+            data[draw(st.sampled_from(["plannet", "numerics", "x", "dispersions"]))] = draw(scalars)
+            continue
+        if kind == 1:
+            name = draw(st.sampled_from(["mass", "density", "cl", "cd", "mas"]))
+            keys = draw(st.lists(st.sampled_from(DISPERSION_KEYS + ["bogus"]), max_size=4, unique=True))
+            data.setdefault("dispersions", {})
+            if isinstance(data["dispersions"], dict):
+                data["dispersions"][name] = {k: draw(scalars) for k in keys}
+            continue
+        section = draw(st.sampled_from(sorted(KNOWN)))
+        keys = draw(st.lists(st.sampled_from(KNOWN[section] + ["preset", "bogus_key"]), max_size=3, unique=True))
+        table = data.setdefault(section, {})
+        if isinstance(table, dict):
+            for k in keys:
+                known = DEFAULTS[section].get(k, 0.0)
+                table[k] = draw(st.one_of(plausible(known), scalars) if k in DEFAULTS[section] else scalars)
+    return data
+
+
+@st.composite
+def perturbed_configs(draw):
+    """Every value near its default: mostly valid configurations with unusual physics."""
+    data = {}
+    for section in draw(st.lists(st.sampled_from(sorted(DEFAULTS)), min_size=1, max_size=3, unique=True)):
+        keys = draw(st.lists(st.sampled_from(sorted(DEFAULTS[section])), min_size=1, max_size=2, unique=True))
+        data[section] = {k: draw(plausible(DEFAULTS[section][k])) for k in keys
+                         if DEFAULTS[section][k] is not None}
+    return data
+
+
+any_configs = st.one_of(hostile_configs(), perturbed_configs())
+
+
+def _toml_scalar(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_scalar(x) for x in v) + "]"
+    return str(v)
+
+
+def to_toml(data: dict) -> str:
+    top, tables = [], []
+    for key, value in data.items():
+        if not isinstance(value, dict):
+            top.append(f"{key} = {_toml_scalar(value)}")
+            continue
+        if key == "dispersions":
+            for name, d in value.items():
+                tables.append(f"[dispersions.{name}]")
+                tables.extend(f"{k} = {_toml_scalar(v)}" for k, v in d.items())
+            continue
+        tables.append(f"[{key}]")
+        tables.extend(f"{k} = {_toml_scalar(v)}" for k, v in value.items())
+    return "\n".join(top + tables) + "\n"
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(any_configs)
+def test_loader_accepts_or_rejects_cleanly(data):
+    try:
+        config_from_dict(data)
+    except ConfigError as exc:
+        assert str(exc)
+
+
+@pytest.mark.slow
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(any_configs)
+def test_cli_single_runs_or_fails_cleanly(tmp_path, data):
+    cfg = tmp_path / "hostile.toml"
+    cfg.write_text(to_toml(data))
+    r = runner.invoke(app, ["single", "--config", str(cfg), "--json"])
+    assert r.exit_code in (0, 2), (r.output, r.exception)
+    assert "Traceback" not in r.output
+    if r.exit_code == 2:
+        assert r.output.startswith("error: ")
+    else:
+        obj = json.loads(r.output)
+        if obj["status"] == "ok":
+            for key in ("t_final_s", "downrange_error_km", "altitude_error_km", "h_final_km"):
+                assert math.isfinite(obj[key])
+
+
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(any_configs)
+def test_cli_montecarlo_runs_or_fails_cleanly(tmp_path, data):
+    import tempfile
+
+    work = Path(tempfile.mkdtemp(dir=tmp_path))  # a fresh folder for every example
+    cfg = work / "hostile.toml"
+    cfg.write_text(to_toml(data))
+    out = work / "out"
+    r = runner.invoke(app, ["montecarlo", "--config", str(cfg), "--runs", "3", "--workers", "1", "--out", str(out),
+                            "--no-progress"])
+    assert r.exit_code in (0, 2), (r.output, r.exception)
+    assert "Traceback" not in r.output
+    if r.exit_code == 0:
+        runs = pd.read_parquet(out / "runs.parquet")
+        ok = runs[runs["status"] == "ok"]
+        assert ok[["downrange_error_km", "altitude_error_km"]].notna().all().all()
+    else:
+        assert not (out / "manifest.json").exists() and not (out / "runs.parquet").exists()
+
+
+def test_debug_shows_the_exception(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[numerics]\nstep_s = -1\n")
+    r = runner.invoke(app, ["single", "--config", str(cfg), "--debug"])
+    assert isinstance(r.exception, ConfigError)
+    quiet = runner.invoke(app, ["single", "--config", str(cfg)])
+    assert quiet.exit_code == 2 and quiet.exception.__class__ is SystemExit
+
+
+def test_infeasible_targets_fail_before_any_output(tmp_path):
+    cfg = tmp_path / "far.toml"
+    cfg.write_text("[targets]\ndownrange_km = 2000.0\n")
+    r = runner.invoke(app, ["montecarlo", "--config", str(cfg), "--runs", "2", "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "reference" in r.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_step_count_is_bounded(tmp_path):
+    with pytest.raises(ConfigError, match="numerics.step_s"):
+        config_from_dict({"numerics": {"step_s": 1e-5}})
+
+
+# ----------------------------------------------------------- numerical -----
+
+def test_extreme_dispersions_do_not_crash_a_campaign(tmp_path):
+    cfg = config_from_dict({
+        "montecarlo": {"runs": 20, "chunk_size": 5},
+        "dispersions": {"density": {"distribution": "uniform", "low_pct": -70.0, "high_pct": 200.0},
+                        "cl": {"distribution": "uniform", "low_pct": -90.0, "high_pct": 200.0}},
+    })
+    res = run_campaign(plan_with(cfg), tmp_path / "x", workers=2, progress=False)
+    assert len(res.runs) == 40
+    assert set(res.runs["status"]) <= {"ok", "ground_impact", "skip_out", "time_limit", "non_finite"}
+    assert (res.runs["status"] != "ok").any()
+    bad = res.runs[res.runs["status"] != "ok"]
+    assert (bad["t_final_s"] > 0).all()  # the time it happened
+
+
+# ------------------------------------------------------------- process -----
+
+def small():
+    return config_from_dict({"montecarlo": {"runs": 40, "chunk_size": 10}})
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    return run_campaign(plan_with(small()), tmp_path_factory.mktemp("b") / "c", workers=1, progress=False)
+
+
+@pytest.mark.parametrize("kill_at", [0, 17, 39])
+def test_worker_sigkill_at_several_points(tmp_path, monkeypatch, baseline, kill_at):
+    monkeypatch.setenv("ENTRYGUIDE_TEST_KILL_WORKER_AT", str(kill_at))
+    monkeypatch.setenv("ENTRYGUIDE_TEST_KILL_MARKER", str(tmp_path / "killed"))
+    res = run_campaign(plan_with(small()), tmp_path / "k", workers=2, progress=False)
+    assert (tmp_path / "killed").exists()
+    pd.testing.assert_frame_equal(baseline.runs, res.runs)
+
+
+def test_disk_full_is_a_clean_error_and_resume_completes(tmp_path, monkeypatch, baseline):
+    import entryguide.io as eio
+
+    real = eio.pq.write_table
+    calls = {"n": 0}
+
+    def full_disk(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] > 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(eio.pq, "write_table", full_disk)
+    out = tmp_path / "full"
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[montecarlo]\nruns = 40\nchunk_size = 10\n")
+    r = runner.invoke(app, ["montecarlo", "--config", str(cfg), "--out", str(out), "--workers", "2", "--no-progress"])
+    assert r.exit_code == 2 and "No space left on device" in r.output, r.output
+    assert not (out / "runs.parquet").exists() and not (out / "manifest.json").exists()
+    assert not list(out.rglob("*.tmp"))
+    monkeypatch.setattr(eio.pq, "write_table", real)  # space freed
+    again = runner.invoke(app, ["montecarlo", "--resume", "--out", str(out), "--no-progress"])
+    assert again.exit_code == 0, again.output
+    pd.testing.assert_frame_equal(baseline.runs, pd.read_parquet(out / "runs.parquet"))
+
+
+def test_read_only_output_is_a_clean_error(tmp_path, monkeypatch):
+    import entryguide.io as eio
+
+    def read_only(src, dst):
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(eio.os, "replace", read_only)
+    r = runner.invoke(app, ["montecarlo", "--runs", "4", "--out", str(tmp_path / "ro"), "--no-progress"])
+    assert r.exit_code == 2 and "Read-only file system" in r.output
+    r = runner.invoke(app, ["single", "--out", str(tmp_path / "ro2")])
+    assert r.exit_code == 2 and "Read-only file system" in r.output
+
+
+def test_unwritable_folder_is_a_clean_error(tmp_path):
+    r = runner.invoke(app, ["montecarlo", "--runs", "4", "--out", "/proc/entryguide-test", "--no-progress"])
+    assert r.exit_code == 2 and "cannot create" in r.output and "Traceback" not in r.output
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_cleanly_and_resume_completes(tmp_path, baseline):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[montecarlo]\nruns = 1500\nchunk_size = 10\n")
+    out = tmp_path / "int"
+    proc = subprocess.Popen([sys.executable, "-m", "entryguide", "montecarlo", "--config", str(cfg), "--out", str(out),
+                             "--workers", "2", "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "parts").exists():
+        time.sleep(0.01)
+    while time.time() < deadline and len(list((out / "parts").rglob("*.parquet"))) < 5:
+        time.sleep(0.005)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
+    output, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, output
+    assert "entryguide montecarlo --resume --out" in output and "Traceback" not in output
+    assert not (out / "manifest.json").exists()
+    done = subprocess.run([sys.executable, "-m", "entryguide", "montecarlo", "--resume", "--out", str(out),
+                           "--no-progress"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    runs = pd.read_parquet(out / "runs.parquet")
+    assert len(runs) == 3000 and not runs.duplicated(["law", "run"]).any()
+    ref = run_campaign(plan_with(load_config(cfg)), tmp_path / "ref", workers=2, progress=False)
+    pd.testing.assert_frame_equal(ref.runs, runs)
