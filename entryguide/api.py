@@ -5,7 +5,6 @@ import dataclasses
 import math
 from pathlib import Path
 
-import numpy as np
 
 from entryguide.config import ConfigError, check_value, load_config
 from entryguide.model import Factors, Setup
@@ -100,7 +99,7 @@ def single_json(flight: Flight, stored: dict | None = None) -> dict:
     return obj
 
 
-def single_report(flight: Flight, setup: Setup, stored: dict | None = None, out: Path | None = None) -> str:
+def single_report(flight: Flight, setup: Setup, stored: dict | None = None, written: list | None = None) -> str:
     """The short terminal report of `entryguide single`."""
     t = flight.terminal
     f = flight.factors
@@ -120,18 +119,20 @@ def single_report(flight: Flight, setup: Setup, stored: dict | None = None, out:
     if stored is not None:
         same = "yes, exactly" if _matches(flight, stored) else "NO"
         lines.append(f"re-flown run {int(stored['run'])}: matches the stored terminal values: {same}")
-    if out is not None:
-        lines.append(f"wrote {Path(out) / 'trajectory.parquet'} and {Path(out) / 'reference.parquet'}")
+    if written:
+        lines.append("wrote " + " and ".join(str(p) for p in written))
     return "\n".join(lines)
 
 
-def write_single_outputs(out: Path, flight: Flight, setup: Setup) -> None:
-    """trajectory.parquet (and the reference it tracked) into ``out``."""
+def write_single_outputs(out: Path, flight: Flight, setup: Setup, with_reference: bool = True) -> list[Path]:
+    """trajectory.parquet (and the reference it tracked) into ``out``; returns the files written."""
     from entryguide.io import write_parquet
 
     meta = {"law": flight.law, "factors": dataclasses.asdict(flight.factors), "terminal": flight.terminal}
-    write_parquet(flight.trajectory, Path(out) / "trajectory.parquet", meta)
-    write_parquet(build_reference(setup).to_frame(), Path(out) / "reference.parquet")
+    written = [write_parquet(flight.trajectory, Path(out) / "trajectory.parquet", meta)]
+    if with_reference:
+        written.append(write_parquet(build_reference(setup).to_frame(), Path(out) / "reference.parquet"))
+    return written
 
 
 def export_reference(config_path, out: Path):
@@ -213,4 +214,4 @@ def rebuild_report(folder, command, fly_nominal: bool = False) -> None:
     build_report(Path(folder), command, fly_nominal)
 
 
-__all__ = ["single", "refly", "montecarlo", "compare_laws", "rebuild_report", "export_reference", "np"]
+__all__ = ["single", "refly", "montecarlo", "compare_laws", "rebuild_report", "export_reference"]

@@ -33,7 +33,6 @@ import pandas as pd
 
 from entryguide import __version__
 from entryguide.config import config_from_dict, config_to_dict
-from entryguide.core import layout as ly
 from entryguide.io import (
     OutputError,
     read_json,
@@ -46,7 +45,7 @@ from entryguide.io import (
 )
 from entryguide.model import FACTOR_NAMES, Config, Dispersion, Setup
 from entryguide.reference import Reference, build_reference
-from entryguide.simulate import campaign_setup, fly_many, record_every, terminal_table, trajectory_frame
+from entryguide.simulate import campaign_setup, fly_many, terminal_table, trajectory_frame
 from entryguide.stats import summary_markdown, summary_table
 
 PLAN_FILE = "campaign.json"

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import math
 import shlex
 import sys
 from enum import Enum
@@ -86,18 +85,13 @@ def single(
             law_name = law.value if law else Law.nussbaum.value
             flight, setup = api.single(config, law_name, bank_deg, mass_factor, density_factor, cl_factor, cd_factor)
             stored = None
+        written = []
         if out is not None:
-            api.write_single_outputs(out, flight, setup)
+            written = api.write_single_outputs(out, flight, setup, with_reference=bank_deg is None)
         if as_json:
-            typer.echo(json.dumps(api.single_json(flight, stored), default=_json_default))
+            typer.echo(json.dumps(api.single_json(flight, stored)))
         else:
-            typer.echo(api.single_report(flight, setup, stored, out))
-
-
-def _json_default(o):
-    if isinstance(o, float) and math.isnan(o):
-        return None
-    return str(o)
+            typer.echo(api.single_report(flight, setup, stored, written))
 
 
 @app.command()

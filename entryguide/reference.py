@@ -11,7 +11,6 @@ uncertainty terms vanish), not by differencing samples.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from functools import lru_cache
 

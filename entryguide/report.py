@@ -22,7 +22,7 @@ from entryguide.io import parquet_metadata, read_parquet, write_parquet, write_t
 from entryguide.model import FACTOR_NAMES, Setup
 from entryguide.reference import build_reference
 from entryguide.simulate import fly_entry
-from entryguide.stats import QUANTITIES, STATISTICS, CAMPAIGN_STATUSES, describe, summary_table
+from entryguide.stats import QUANTITIES, STATISTICS, CAMPAIGN_STATUSES, summary_table
 
 #: The paper's Table 3 (proposed law = nussbaum, "the law in [Yan]" = hgogl), km.
 PAPER_TABLE3 = {

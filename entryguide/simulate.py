@@ -132,13 +132,17 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
     ``bank_deg`` with "open-loop" flies a constant bank, else the reference bank
     history.  ``record_step_s`` (s) records a trajectory at that spacing.
     """
-    ref = reference if reference is not None else build_reference(setup)
     lid = law_id(law, bank_deg)
-    prm = parameter_vector(setup, factors, OpenLoop(bank_deg=bank_deg or 0.0), ref_dt=ref.dt_s)
+    if lid == ly.LAW_OPEN_CONST:  # a constant bank needs no reference (nor a feasible one)
+        ref_table, ref_dt = np.zeros((2, ly.N_REF)), 1.0
+    else:
+        ref = reference if reference is not None else build_reference(setup)
+        ref_table, ref_dt = ref.table, ref.dt_s
+    prm = parameter_vector(setup, factors, OpenLoop(bank_deg=bank_deg or 0.0), ref_dt=ref_dt)
     every = record_every(setup, record_step_s) if record_step_s else 0
     traj = np.zeros((record_capacity(setup, every) if every else 0, ly.N_RECORD))
     out = np.zeros(ly.N_OUT)
-    n = fly(initial_state(setup), prm, lid, ref.table, setup.numerics.step_s, every, traj, out)
+    n = fly(initial_state(setup), prm, lid, ref_table, setup.numerics.step_s, every, traj, out)
     terminal = {k: (v[0].item() if hasattr(v[0], "item") else v[0]) for k, v in terminal_table(setup, out).items()}
     return Flight(law, factors, terminal, trajectory_frame(setup, traj[:n]) if every else None)
 

@@ -4,7 +4,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -22,7 +21,7 @@ from entryguide.campaign import (
 )
 from entryguide.config import config_from_dict
 from entryguide.io import read_parquet
-from entryguide.model import Config, Dispersion, MonteCarlo
+from entryguide.model import Dispersion, MonteCarlo
 from entryguide.stats import describe
 
 FACTORS = ["mass_factor", "density_factor", "cl_factor", "cd_factor"]

@@ -18,7 +18,6 @@ from entryguide.model import (
     initial_state,
     parameter_vector,
 )
-from entryguide.reference import build_reference, terminal_errors_km
 from entryguide.simulate import fly_entry
 
 NO_REF = np.zeros((2, ly.N_REF))
