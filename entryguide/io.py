@@ -123,6 +123,37 @@ def read_json(path: str | Path):
     return back(json.loads(Path(path).read_text(encoding="utf-8")))
 
 
+def _toml_scalar(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        return ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)  # JSON string escapes are valid TOML basic-string escapes
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_scalar(x) for x in v) + "]"
+    return str(v)
+
+
+def dumps_toml(data: dict, header: str = "") -> str:
+    """TOML text of nested dicts of scalars and lists (what ``tomllib`` reads back)."""
+    lines = [f"# {header}"] if header else []
+
+    def table(prefix: str, values: dict) -> None:
+        scalars = {k: v for k, v in values.items() if not isinstance(v, dict)}
+        if prefix and (scalars or not values):
+            lines.append(f"\n[{prefix}]")
+        lines.extend(f"{k} = {_toml_scalar(v)}" for k, v in scalars.items())
+        for k, v in values.items():
+            if isinstance(v, dict):
+                table(f"{prefix}.{k}" if prefix else k, v)
+
+    table("", data)
+    return "\n".join(lines) + "\n"
+
+
 def remove_stale_temp(folder: str | Path) -> int:
     """Delete ``*.tmp`` files left below ``folder`` by a killed writer; returns how many."""
     n = 0

@@ -18,7 +18,7 @@ import pandas as pd
 from entryguide import __version__
 from entryguide.campaign import CampaignError, load_campaign
 from entryguide.config import config_to_dict
-from entryguide.io import parquet_metadata, read_parquet, write_parquet, write_text
+from entryguide.io import dumps_toml, parquet_metadata, read_parquet, write_parquet, write_text
 from entryguide.model import FACTOR_NAMES, Setup
 from entryguide.reference import build_reference
 from entryguide.simulate import fly_entry
@@ -278,31 +278,9 @@ def factor_sensitivity(runs: pd.DataFrame, laws: list[str]) -> list[dict]:
 
 # ----------------------------------------------------------------- report -----
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, float):
-        return "inf" if v == math.inf else "-inf" if v == -math.inf else repr(v)
-    return str(v)
-
-
 def config_toml(config) -> str:
     """The resolved configuration as TOML (loads back to the same configuration)."""
-    data = config_to_dict(config)
-    lines = ["# resolved configuration of this campaign (entryguide --config accepts it)"]
-    for section, values in data.items():
-        if section == "dispersions":
-            for name, d in values.items():
-                lines.append(f"\n[dispersions.{name}]")
-                lines.extend(f"{k} = {_toml_value(v)}" for k, v in d.items())
-            continue
-        lines.append(f"\n[{section}]")
-        lines.extend(f"{k} = {_toml_value(v)}" for k, v in values.items())
-    return "\n".join(lines) + "\n"
+    return dumps_toml(config_to_dict(config), "resolved configuration of this campaign (entryguide --config accepts it)")
 
 
 NOMINAL_DIR = "nominal"

@@ -19,6 +19,7 @@ from typer.testing import CliRunner
 from entryguide.campaign import plan_with, run_campaign
 from entryguide.cli import app
 from entryguide.config import SETUP_SECTIONS, ConfigError, config_from_dict, load_config
+from entryguide.io import dumps_toml
 from entryguide.model import Dispersion, MonteCarlo
 
 runner = CliRunner()
@@ -93,34 +94,6 @@ def perturbed_configs(draw):
 any_configs = st.one_of(hostile_configs(), perturbed_configs())
 
 
-def _toml_scalar(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_scalar(x) for x in v) + "]"
-    return str(v)
-
-
-def to_toml(data: dict) -> str:
-    top, tables = [], []
-    for key, value in data.items():
-        if not isinstance(value, dict):
-            top.append(f"{key} = {_toml_scalar(value)}")
-            continue
-        if key == "dispersions":
-            for name, d in value.items():
-                tables.append(f"[dispersions.{name}]")
-                tables.extend(f"{k} = {_toml_scalar(v)}" for k, v in d.items())
-            continue
-        tables.append(f"[{key}]")
-        tables.extend(f"{k} = {_toml_scalar(v)}" for k, v in value.items())
-    return "\n".join(top + tables) + "\n"
-
-
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(any_configs)
 def test_loader_accepts_or_rejects_cleanly(data):
@@ -135,7 +108,7 @@ def test_loader_accepts_or_rejects_cleanly(data):
 @given(any_configs)
 def test_cli_single_runs_or_fails_cleanly(tmp_path, data):
     cfg = tmp_path / "hostile.toml"
-    cfg.write_text(to_toml(data))
+    cfg.write_text(dumps_toml(data))
     r = runner.invoke(app, ["single", "--config", str(cfg), "--json"])
     assert r.exit_code in (0, 2), (r.output, r.exception)
     assert "Traceback" not in r.output
@@ -156,7 +129,7 @@ def test_cli_montecarlo_runs_or_fails_cleanly(tmp_path, data):
 
     work = Path(tempfile.mkdtemp(dir=tmp_path))  # a fresh folder for every example
     cfg = work / "hostile.toml"
-    cfg.write_text(to_toml(data))
+    cfg.write_text(dumps_toml(data))
     out = work / "out"
     r = runner.invoke(app, ["montecarlo", "--config", str(cfg), "--runs", "3", "--workers", "1", "--out", str(out),
                             "--no-progress"])
