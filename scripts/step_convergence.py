@@ -1,0 +1,60 @@
+"""Terminal-state agreement between RK4 steps over the default campaign's draws.
+
+Prints, for each law, the largest and 99th-percentile terminal downrange and altitude
+differences between step h and h/2 over the draws of `entryguide montecarlo` (Table 2,
+seed of the config, observer eps of the campaign), and the observed order on one
+saturating Table 2 corner.
+
+Usage:  python scripts/step_convergence.py [--runs 1000]
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+
+import numpy as np
+
+from entryguide.campaign import plan_with, sample_factors
+from entryguide.model import Config, Factors, Numerics
+from entryguide.reference import build_reference
+from entryguide.simulate import campaign_setup, fly_entry, fly_many, terminal_table
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    args = ap.parse_args()
+    config = plan_with(Config(), runs=args.runs).config
+    factors = sample_factors(config)[["mass_factor", "density_factor", "cl_factor", "cd_factor"]].to_numpy()
+    base = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
+    reference = build_reference(base)  # one reference for every step: only the closed loop's step changes
+    steps = (0.4, 0.2, 0.1, 0.05)
+    terminal = {}
+    for law in ("nussbaum", "hgogl"):
+        for dt in steps:
+            setup = dataclasses.replace(base, numerics=Numerics(step_s=dt, record_step_s=max(dt, 0.4)))
+            out, _, _ = fly_many(setup, law, factors, reference)
+            t = terminal_table(setup, out)
+            terminal[(law, dt)] = (t["downrange_km"], t["h_final_km"], t["status"])
+        for a, b in zip(steps[:-1], steps[1:]):
+            ds = np.abs(terminal[(law, a)][0] - terminal[(law, b)][0]) * 1e3
+            dh = np.abs(terminal[(law, a)][1] - terminal[(law, b)][1]) * 1e3
+            same = np.mean(terminal[(law, a)][2] == terminal[(law, b)][2])
+            print(f"{law:9s} step {a:5.3f} s vs {b:5.3f} s over {len(ds)} runs: downrange max {ds.max():7.3f} m "
+                  f"(p99 {np.percentile(ds, 99):6.3f}), altitude max {dh.max():7.3f} m "
+                  f"(p99 {np.percentile(dh, 99):6.3f}); same status {same * 100:.0f} %")
+    corner = Factors(1.05, 0.8, 0.7, 1.3)
+    for law in ("nussbaum", "hgogl"):
+        vals = []
+        for dt in (0.4, 0.2, 0.1):
+            setup = dataclasses.replace(base, numerics=Numerics(step_s=dt, record_step_s=0.8))
+            t = fly_entry(setup, law, corner, reference=reference).terminal
+            vals.append((t["downrange_km"], t["h_final_km"], t["saturation_time_s"]))
+        orders = [math.log2(abs(vals[0][j] - vals[1][j]) / abs(vals[1][j] - vals[2][j])) for j in (0, 1)]
+        print(f"{law:9s} corner {corner}: observed order (steps 0.4/0.2/0.1 s) downrange {orders[0]:.2f}, "
+              f"altitude {orders[1]:.2f}; {vals[-1][2]:.1f} s in saturation")
+
+
+if __name__ == "__main__":
+    main()
