@@ -293,13 +293,16 @@ def fly(y0, prm, law, ref, dt, record_every, traj, out):
     reg_sat = region(aux[ly.A_DEMAND], 1.0)
     reg_lim = region(aux[ly.A_GSTAR_RAW], gstar_max)
     full_steps = 0
+    last_recorded = -1
     for _ in range(max_steps):
-        if record_every > 0 and full_steps % record_every == 0:
-            if n_rec >= traj.shape[0]:
+        # rows every record_every full steps (cut steps at events add none), plus the final state
+        if record_every > 0 and full_steps % record_every == 0 and full_steps != last_recorded:
+            if n_rec >= traj.shape[0] - 1:
                 status = ly.STATUS_BUFFER_FULL
                 break
             _record(traj, n_rec, t, y, active, aux)
             n_rec += 1
+            last_recorded = full_steps
         rk4_step(t, y, dt, prm, law, active, ref, k1, y_new, k2, k3, k4, y_tmp, aux_tmp)
         if not _all_finite(y_new):
             status = ly.STATUS_NONFINITE
