@@ -313,6 +313,7 @@ def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, res
         write_parquet(_runs_frame(setup, law, draws.iloc[start:stop], out), part_path(folder, law, start, stop), meta)
 
     t0 = time.perf_counter()
+    tqdm.monitor_interval = 0  # no monitor thread in the parent before workers are forked
     bar = tqdm(total=total, initial=total - remaining, unit="run", desc="montecarlo", disable=not progress,
                dynamic_ncols=True, smoothing=0.1)
     try:
