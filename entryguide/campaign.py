@@ -452,14 +452,17 @@ def default_folder(prefix: str = "montecarlo") -> Path:
 def plan_with(config: Config, runs: int | None = None, seed: int | None = None, laws: list[str] | None = None,
               save_trajectories: bool = False) -> Plan:
     """A plan from ``config`` with command-line overrides (validated like config values)."""
-    from entryguide.config import build_dataclass
+    from entryguide.config import ConfigError, build_dataclass
 
-    overrides = {}
-    if runs is not None:
-        overrides["runs"] = runs
-    if seed is not None:
-        overrides["seed"] = seed
-    if laws:
-        overrides["laws"] = list(laws)
+    overrides, options = {}, {}
+    for key, option, value in (("runs", "--runs", runs), ("seed", "--seed", seed), ("laws", "--law", laws)):
+        if value is not None and value != []:
+            overrides[key] = list(value) if key == "laws" else value
+            options[key] = option
+    for key, value in overrides.items():  # name the command-line option in errors
+        try:
+            build_dataclass(type(config.montecarlo), {key: value}, "montecarlo", config.montecarlo)
+        except ConfigError as exc:
+            raise ConfigError(f"{options[key]} (montecarlo.{key})", str(exc).split(": ", 1)[1]) from None
     mc = build_dataclass(type(config.montecarlo), overrides, "montecarlo", config.montecarlo)
     return Plan(replace(config, montecarlo=mc), save_trajectories)
