@@ -154,7 +154,7 @@ def trajectory_part_path(folder: Path, law: str, start: int, stop: int) -> Path:
     return folder / "trajectories" / f"law={law}" / f"runs-{start:07d}-{stop:07d}.parquet"
 
 
-def _part_is_valid(path: Path, plan: Plan, law: str, start: int, stop: int, with_runs: bool = True) -> bool:
+def _part_is_valid(path: Path, plan: Plan, law: str, start: int, stop: int, trajectories: bool = False) -> bool:
     """A part counts only if it reads whole, belongs to this plan and holds exactly its runs."""
     try:
         if parquet_metadata(path).get("fingerprint") != plan.fingerprint:
@@ -162,7 +162,7 @@ def _part_is_valid(path: Path, plan: Plan, law: str, start: int, stop: int, with
         df = read_parquet(path)
     except Exception:  # truncated, corrupted, unreadable: fly it again
         return False
-    if not with_runs:
+    if trajectories:
         return set(df["run"].unique()) == set(range(start, stop))  # every run of the chunk has its history
     return (
         len(df) == stop - start
@@ -288,7 +288,7 @@ def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, res
     workers = workers or usable_cores()
     remove_stale_temp(folder)
     draws = sample_factors(config)
-    factor_cols = [f"{n}_factor" for n in FACTOR_NAMES]
+    factors = draws[[f"{n}_factor" for n in FACTOR_NAMES]].to_numpy()
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
 
     todo = []
@@ -296,14 +296,15 @@ def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, res
         for start, stop in plan.chunks():
             ok = _part_is_valid(part_path(folder, law, start, stop), plan, law, start, stop)
             if ok and traj_step:
-                ok = _part_is_valid(trajectory_part_path(folder, law, start, stop), plan, law, start, stop, False)
+                ok = _part_is_valid(trajectory_part_path(folder, law, start, stop), plan, law, start, stop,
+                                    trajectories=True)
             if not ok:
                 todo.append((law, start, stop))
     total = len(plan.laws) * plan.runs
     remaining = sum(stop - start for _, start, stop in todo)
 
     # compile (or load from numba's cache) in the parent before any worker starts
-    fly_many(setup, plan.laws[0], draws[factor_cols].to_numpy()[:1], reference)
+    fly_many(setup, plan.laws[0], factors[:1], reference)  # one kernel serves every law
 
     def store(law, start, stop, out, traj):
         meta = {"fingerprint": plan.fingerprint, "law": law, "start": start, "stop": stop}
@@ -320,10 +321,10 @@ def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, res
         if todo and workers == 1:
             _init_worker(setup, reference, traj_step)
             for law, start, stop in todo:
-                store(*_fly_chunk(law, start, stop, draws[factor_cols].to_numpy()[start:stop]))
+                store(*_fly_chunk(law, start, stop, factors[start:stop]))
                 bar.update(stop - start)
         elif todo:
-            _run_pool(todo, workers, setup, reference, traj_step, draws[factor_cols].to_numpy(), store, bar)
+            _run_pool(todo, workers, setup, reference, traj_step, factors, store, bar)
     except KeyboardInterrupt:
         bar.close()
         raise CampaignInterrupted(
