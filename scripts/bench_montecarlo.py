@@ -4,8 +4,9 @@ Prints, all measured in this one invocation:
   * runs/s of a 1000-run campaign of each law on 1 and on 2 workers, and the parallel efficiency;
   * the per-run cost of the compiled kernel (in-process, one core);
   * the per-run cost of the same closed loop written plainly (the kernels' Python source run
-    with NUMBA_DISABLE_JIT=1, integrated by scipy solve_ivp RK45, rtol 1e-8) on a few runs,
-    the ratio, and the terminal difference between the two integrations.
+    with NUMBA_DISABLE_JIT=1, integrated by scipy solve_ivp RK45, rtol 1e-8:
+    entryguide.crosscheck) on a few runs, the ratio, and the terminal difference between
+    the two integrations.
 
 Usage:  python scripts/bench_montecarlo.py [--runs 1000] [--scipy-runs 5]
 """
@@ -23,63 +24,25 @@ from pathlib import Path
 
 def scipy_baseline(n_runs: int) -> None:
     """Child process (NUMBA_DISABLE_JIT=1): fly the first runs with solve_ivp; print JSON."""
-    import numpy as np
-    from scipy.integrate import solve_ivp
-
     from entryguide.campaign import plan_with, sample_factors
-    from entryguide.core import layout as ly
-    from entryguide.core.dynamics import aero_accelerations
-    from entryguide.core.loop import activate_feedback, closed_loop_rhs
-    from entryguide.model import Config, Factors, initial_state, parameter_vector
+    from entryguide.crosscheck import fly_with_solve_ivp
+    from entryguide.model import Config, Factors
     from entryguide.reference import build_reference
-    from entryguide.simulate import campaign_setup, terminal_table
+    from entryguide.simulate import campaign_setup
 
     config = plan_with(Config(), runs=max(n_runs, 1)).config
     setup = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
     ref = build_reference(setup)
     draws = sample_factors(config)
     results = []
-    for law_name, law in (("nussbaum", ly.LAW_NUSSBAUM), ("hgogl", ly.LAW_HGOGL)):
+    for law in ("nussbaum", "hgogl"):
         for i in range(n_runs):
             row = draws.iloc[i]
             f = Factors(row.mass_factor, row.density_factor, row.cl_factor, row.cd_factor)
-            prm = parameter_vector(setup, f, ref_dt=ref.dt_s)
-            dy = np.zeros(ly.N_STATE)
-            aux = np.zeros(ly.N_AUX)
             t0 = time.perf_counter()
-
-            def rhs(active):
-                def fun(t, y):
-                    closed_loop_rhs(t, y, prm, law, active, ref.table, dy, aux)
-                    return dy.copy()
-                return fun
-
-            def speed(t, y):
-                return y[ly.Y_V] - setup.targets.speed_final_ms
-
-            def drag_on(t, y):
-                return prm[ly.P_ACTIVATION_DRAG] - aero_accelerations(y[ly.Y_R], y[ly.Y_V], prm)[0]
-
-            def ground(t, y):
-                return y[ly.Y_R] - prm[ly.P_R0]
-
-            for ev in (speed, drag_on, ground):
-                ev.terminal = True
-            y = initial_state(setup)
-            s1 = solve_ivp(rhs(0), (0.0, setup.targets.time_limit_s), y, method="RK45", rtol=1e-8, atol=1e-8,
-                           events=(drag_on, ground))
-            y = s1.y[:, -1].copy()
-            t = s1.t[-1]
-            activate_feedback(t, y, prm, law, ref.table, dy, aux)
-            s2 = solve_ivp(rhs(1), (t, setup.targets.time_limit_s), y, method="RK45", rtol=1e-8, atol=1e-8,
-                           events=(speed, ground))
-            elapsed = time.perf_counter() - t0
-            out = np.zeros(ly.N_OUT)
-            out[ly.O_T_FINAL] = s2.t[-1]
-            out[ly.O_Y0:ly.O_Y0 + ly.N_STATE] = s2.y[:, -1]
-            term = terminal_table(setup, out)
-            results.append({"law": law_name, "run": i, "seconds": elapsed, "nfev": int(s1.nfev + s2.nfev),
-                            "downrange_km": float(term["downrange_km"][0]), "h_final_km": float(term["h_final_km"][0])})
+            terminal, nfev = fly_with_solve_ivp(setup, law, f, ref)
+            results.append({"law": law, "run": i, "seconds": time.perf_counter() - t0, "nfev": nfev,
+                            "downrange_km": float(terminal["downrange_km"]), "h_final_km": float(terminal["h_final_km"])})
     print(json.dumps(results))
 
 

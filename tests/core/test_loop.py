@@ -222,3 +222,18 @@ def test_observer_estimate_converges_to_true_drag_rate(reference):
     late = err[active["t_s"] > t0 + 30.0].max()
     assert late < 0.05 * scale
     assert late < early or early < 0.05 * scale
+
+
+@pytest.mark.parametrize("law", ["nussbaum", "hgogl"])
+@pytest.mark.parametrize("factors", [Factors(), Factors(1.05, 0.8, 0.7, 1.3), Factors(0.97, 1.15, 1.2, 0.8)])
+def test_closed_loop_matches_independent_solve_ivp(law, factors, reference):
+    """The whole closed loop (plant, observer, law, events) against scipy's adaptive DOP853."""
+    from entryguide.crosscheck import fly_with_solve_ivp
+
+    s = Setup()
+    ref_terminal, _ = fly_with_solve_ivp(s, law, factors, reference, method="DOP853", rtol=1e-10, atol=1e-10)
+    t = fly_entry(s, law, factors, reference=reference).terminal
+    assert ref_terminal["status"] == t["status"] == "ok"
+    assert abs(t["downrange_km"] - ref_terminal["downrange_km"]) * 1e3 < 1.0  # measured <= 0.10 m
+    assert abs(t["h_final_km"] - ref_terminal["h_final_km"]) * 1e3 < 0.1  # measured <= 0.001 m
+    assert t["t_final_s"] == pytest.approx(ref_terminal["t_final_s"], abs=0.01)
