@@ -112,6 +112,15 @@ def sample_factors(config: Config) -> pd.DataFrame:
     return df
 
 
+def campaign_inputs(config: Config) -> tuple[Setup, Reference, pd.DataFrame, np.ndarray]:
+    """What every run of a campaign needs: its set-up (campaign observer epsilon), the
+    reference, the draws table and the (runs, 4) factor matrix (mass, density, CL, CD)."""
+    setup = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
+    reference = build_reference(setup)
+    draws = sample_factors(config)
+    return setup, reference, draws, draws[[f"{n}_factor" for n in FACTOR_NAMES]].to_numpy()
+
+
 # ------------------------------------------------------------------- plan -----
 
 @dataclass(frozen=True)
@@ -281,14 +290,12 @@ def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, res
     if resume:
         plan = prepare_folder(folder, plan, resume=True)
     config = plan.config
-    setup = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
-    reference = build_reference(setup)  # a configuration without a reference fails before any output
+    # a configuration without a reference fails here, before any output
+    setup, reference, draws, factors = campaign_inputs(config)
     if not resume:
         plan = prepare_folder(folder, plan, resume=False)
     workers = workers or usable_cores()
     remove_stale_temp(folder)
-    draws = sample_factors(config)
-    factors = draws[[f"{n}_factor" for n in FACTOR_NAMES]].to_numpy()
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
 
     todo = []

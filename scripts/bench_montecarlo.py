@@ -24,16 +24,11 @@ from pathlib import Path
 
 def scipy_baseline(n_runs: int) -> None:
     """Child process (NUMBA_DISABLE_JIT=1): fly the first runs with solve_ivp; print JSON."""
-    from entryguide.campaign import plan_with, sample_factors
+    from entryguide.campaign import campaign_inputs, plan_with
     from entryguide.crosscheck import fly_with_solve_ivp
     from entryguide.model import Config, Factors
-    from entryguide.reference import build_reference
-    from entryguide.simulate import campaign_setup
 
-    config = plan_with(Config(), runs=max(n_runs, 1)).config
-    setup = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
-    ref = build_reference(setup)
-    draws = sample_factors(config)
+    setup, ref, draws, _ = campaign_inputs(plan_with(Config(), runs=max(n_runs, 1)).config)
     results = []
     for law in ("nussbaum", "hgogl"):
         for i in range(n_runs):
@@ -58,18 +53,14 @@ def main() -> None:
 
     import numpy as np
 
-    from entryguide.campaign import plan_with, run_campaign, sample_factors
+    from entryguide.campaign import campaign_inputs, plan_with, run_campaign
     from entryguide.model import Config
-    from entryguide.reference import build_reference
-    from entryguide.simulate import campaign_setup, fly_many, terminal_table
+    from entryguide.simulate import fly_many, terminal_table
 
     config = Config()
-    setup = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
+    setup, ref, _, factors = campaign_inputs(plan_with(config, runs=args.runs).config)
     print(f"step {setup.numerics.step_s} s fixed-step RK4; observer eps {setup.observer.observer_gain_eps} s; "
           f"{os.cpu_count()} cores; runs {args.runs}")
-    ref = build_reference(setup)
-    plan = plan_with(config, runs=args.runs)
-    factors = sample_factors(plan.config)[["mass_factor", "density_factor", "cl_factor", "cd_factor"]].to_numpy()
     kernel_ms = {}
     kernel_out = {}
     for law in ("nussbaum", "hgogl"):

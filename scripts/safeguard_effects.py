@@ -14,10 +14,9 @@ import math
 
 import numpy as np
 
-from entryguide.campaign import plan_with, sample_factors
+from entryguide.campaign import campaign_inputs, plan_with
 from entryguide.model import Config, Safeguards
-from entryguide.reference import build_reference
-from entryguide.simulate import campaign_setup, fly_entry, fly_many, terminal_table
+from entryguide.simulate import fly_entry, fly_many, terminal_table
 
 
 def main() -> None:
@@ -25,9 +24,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=1000)
     args = ap.parse_args()
     config = plan_with(Config(), runs=args.runs).config
-    factors = sample_factors(config)[["mass_factor", "density_factor", "cl_factor", "cd_factor"]].to_numpy()
-    base = campaign_setup(config.setup, config.montecarlo.observer_gain_eps)
-    reference = build_reference(base)
+    base, reference, _, factors = campaign_inputs(config)
     sg = base.safeguards
     variants = {
         "all safeguards (default)": sg,
