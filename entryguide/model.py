@@ -38,7 +38,7 @@ FACTOR_NAMES = ("mass", "density", "cl", "cd")
 
 @dataclass(frozen=True)
 class Planet:
-    """Spherical, non-rotating planet with an exponential atmosphere (Eq. 9-10); defaults: Mars."""
+    """Spherical, non-rotating planet with an exponential atmosphere (Eq. 7-8); defaults: Mars."""
 
     radius_km: float = spec(3397.0, 1.0, 1e6, "km", lo_open=True, doc="reference radius r0")
     mu_m3s2: float = spec(4.2828e13, 0.0, INF, "m^3/s^2", lo_open=True, doc="gravitational parameter")
@@ -89,7 +89,7 @@ class Factors:
 
 @dataclass(frozen=True)
 class Observer:
-    """High-gain observer (Eq. 19), shared by both feedback laws."""
+    """High-gain observer (Eq. 22), shared by both feedback laws."""
 
     h1: float = spec(2.0, 0.0, 1e6, "-", lo_open=True, doc="F0 coefficient")
     h2: float = spec(1.0, 0.0, 1e6, "-", lo_open=True, doc="F0 coefficient")
@@ -99,7 +99,7 @@ class Observer:
 
 @dataclass(frozen=True)
 class NussbaumLaw:
-    """Parameters of the paper's law (Eq. 16, 20-22), paper values as defaults."""
+    """Parameters of the paper's law (Eq. 19, 23-24), paper values as defaults."""
 
     alpha1: float = spec(1.982, 0.0, 1e6, "-", lo_open=True, doc="a in the paper")
     alpha2: float = spec(3.0, 0.0, 1e6, "-", lo_open=True, doc="b")
@@ -133,7 +133,7 @@ class Safeguards:
     gstar_filter_tau_s: float = spec(0.5, 0.0, 1e3, "s", lo_open=True, doc="dg*/dt derivative-filter time constant")
     gstar_max: float = spec(1.0, 0.0, INF, "-", lo_open=True, doc="limit on |g*| (inf: paper-literal)")
     observer_input: str = spec("applied", choices=("applied", "smooth"),
-                               doc="observer input: flown sat(u), or g(u)=tanh(u) as in Eq. (19b)")
+                               doc="observer input: flown sat(u), or g(u)=tanh(u) as in Eq. (22b)")
 
     @staticmethod
     def paper_literal() -> "Safeguards":
@@ -197,7 +197,7 @@ class Setup:
     numerics: Numerics = field(default_factory=Numerics)
 
     def hgogl_gains(self) -> tuple[float, float]:
-        """(k1, k2) of HGOGL: by default alpha2/eps0^2 and alpha1/eps0 (Eq. 20's poles without x0)."""
+        """(k1, k2) of HGOGL: by default alpha2/eps0^2 and alpha1/eps0 (Eq. 23's poles without x0)."""
         n = self.nussbaum
         k1 = n.alpha2 / n.eps0**2 if self.hgogl.k1_per_s2 is None else self.hgogl.k1_per_s2
         k2 = n.alpha1 / n.eps0 if self.hgogl.k2_per_s is None else self.hgogl.k2_per_s

@@ -5,7 +5,7 @@ here: the nominal vehicle flies a bank linear in speed,
 sigma(v) = sigma_hi + (sigma_lo - sigma_hi) (v0 - v)/(v0 - vf), and the two
 bank values are found with scipy so that it reaches the terminal altitude and
 downrange of Table 1 at V_f.  Along that trajectory the table holds
-D* (Eq. 7), dD*/dt = p (Eq. 14) and d2D*/dt2 = f + g0 cos(sigma) (Eq. 15),
+D* (Eq. 6b), dD*/dt = p (Eq. 13) and d2D*/dt2 = f + g0 cos(sigma) (Eq. 14),
 evaluated from the nominal states (exact for the nominal plant, where the
 uncertainty terms vanish), not by differencing samples.
 """
@@ -114,7 +114,7 @@ def design_bank_profile(setup: Setup, dt: float) -> tuple[float, float, float, f
 
 
 def tabulate(setup: Setup, traj: np.ndarray, prm: np.ndarray) -> np.ndarray:
-    """D*, dD*/dt, d2D*/dt2 and cos(bank) at the recorded nominal states (Eq. 7, 14, 15)."""
+    """D*, dD*/dt, d2D*/dt2 and cos(bank) at the recorded nominal states (Eq. 6b, 13, 14)."""
     table = np.empty((traj.shape[0], ly.N_REF))
     hs = prm[ly.P_HS]
     for k in range(traj.shape[0]):

@@ -1,9 +1,9 @@
-"""Drag dynamics used by the guidance laws: p, f and g0 of Eq. (14)-(15).
+"""Drag dynamics used by the guidance laws: p, f and g0 of Eq. (13)-(14).
 
 With C = dC_D0/dt / C_D0 = 0 (constant nominal drag coefficient), the nominal
 drag obeys  dD/dt = p  and  d2D/dt2 = f + g0 cos(sigma).  All inputs SI.
 
-Note on f: differentiating Eq. (13) gives the centrifugal term
+Note on f: differentiating Eq. (12) gives the centrifugal term
 ``- v^2 cos^2(gamma) / (r hs)``; the paper prints it with a plus sign.  The
 minus sign is the one that matches finite differences of D along a flown
 trajectory (``tests/core/test_drag.py``), so it is the one used here.
@@ -15,14 +15,14 @@ from entryguide._jit import njit
 
 @njit
 def drag_rate_p(drag, speed, gamma, gravity_acc, scale_height):
-    """p(D, t): the model drag rate (Eq. 14 with C = 0), m/s^3."""
+    """p(D, t): the model drag rate (Eq. 13 with C = 0), m/s^3."""
     sg = math.sin(gamma)
     return (-speed * sg / scale_height - 2.0 * drag / speed - 2.0 * gravity_acc * sg / speed) * drag
 
 
 @njit
 def drag_accel_f(drag, speed, gamma, radius, gravity_acc, scale_height):
-    """f(D, t): the control-free part of d2D/dt2 (Eq. 15 with C = dC/dt = 0), m/s^4."""
+    """f(D, t): the control-free part of d2D/dt2 (Eq. 14 with C = dC/dt = 0), m/s^4."""
     sg = math.sin(gamma)
     cg = math.cos(gamma)
     v = speed

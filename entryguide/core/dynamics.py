@@ -1,4 +1,4 @@
-"""Point-mass entry dynamics over a spherical, non-rotating planet (paper Eq. 1, 6-8)."""
+"""Point-mass entry dynamics over a spherical, non-rotating planet (paper Eq. 4-6)."""
 import math
 
 from entryguide._jit import njit
@@ -8,7 +8,7 @@ from entryguide.core.atmosphere import density, gravity
 
 @njit
 def aero_accelerations(radius, speed, prm):
-    """Drag and lift accelerations of the (dispersed) plant (Eq. 7), m/s^2.
+    """Drag and lift accelerations of the (dispersed) plant (Eq. 6), m/s^2.
 
     D = rho v^2 / (2 B) with B = m/(C_D S); dispersions scale m, rho, C_L, C_D.
     Returns (D, L).
@@ -21,7 +21,7 @@ def aero_accelerations(radius, speed, prm):
 
 @njit
 def plant_derivatives(y, drag, lift, cos_bank, sin_bank, prm, dy):
-    """Eq. (1) plus the downrange rate ds/dt = v r0 cos(gamma)/r (Eq. 6, counted positive).
+    """Eq. (4) plus the downrange rate ds/dt = v r0 cos(gamma)/r (Eq. 5, counted positive).
 
     Writes the N_PLANT derivatives into ``dy``; ``y`` in SI units and radians.
     """
@@ -34,10 +34,10 @@ def plant_derivatives(y, drag, lift, cos_bank, sin_bank, prm, dy):
     cg = math.cos(gam)
     sg = math.sin(gam)
     sc = math.sin(chi)
-    dy[ly.Y_R] = v * sg  # Eq. (1a)
-    dy[ly.Y_LON] = v * cg * sc / (r * math.cos(lat))  # Eq. (1b)
-    dy[ly.Y_LAT] = v * cg * math.cos(chi) / r  # Eq. (1c)
-    dy[ly.Y_V] = -drag - g * sg  # Eq. (1d)
-    dy[ly.Y_GAMMA] = lift * cos_bank / v - (g / v - v / r) * cg  # Eq. (1e)
-    dy[ly.Y_HEADING] = lift * sin_bank / (v * cg) + v * cg * sc * math.tan(lat) / r  # Eq. (1f)
-    dy[ly.Y_S] = v * prm[ly.P_R0] * cg / r  # Eq. (6), positive along track
+    dy[ly.Y_R] = v * sg  # Eq. (4a)
+    dy[ly.Y_LON] = v * cg * sc / (r * math.cos(lat))  # Eq. (4b)
+    dy[ly.Y_LAT] = v * cg * math.cos(chi) / r  # Eq. (4c)
+    dy[ly.Y_V] = -drag - g * sg  # Eq. (4d)
+    dy[ly.Y_GAMMA] = lift * cos_bank / v - (g / v - v / r) * cg  # Eq. (4e)
+    dy[ly.Y_HEADING] = lift * sin_bank / (v * cg) + v * cg * sc * math.tan(lat) / r  # Eq. (4f)
+    dy[ly.Y_S] = v * prm[ly.P_R0] * cg / r  # Eq. (5), positive along track

@@ -1,4 +1,4 @@
-"""Guidance laws: the paper's Nussbaum law (Eq. 16, 20-22) and HGOGL.
+"""Guidance laws: the paper's Nussbaum law (Eq. 19, 23-24) and HGOGL.
 
 Each function works on plain floats.  The closed loop (:mod:`entryguide.core.loop`)
 evaluates them at every RK4 stage, so the controller states advance in the same
@@ -19,7 +19,7 @@ def nussbaum_gain(x):
 
 @njit
 def smooth_input(u):
-    """g(u) = tanh(u), the smooth approximation of sat(u) (Eq. 15b)."""
+    """g(u) = tanh(u), the smooth approximation of sat(u) (Eq. 17)."""
     return math.tanh(u)
 
 
@@ -32,7 +32,7 @@ def smooth_input_slope(u):
 
 @njit
 def saturation(u):
-    """sat(u) = cos(sigma) clipped to [-1, 1], i.e. sigma in [0, 180] deg (Eq. 14)."""
+    """sat(u) = cos(sigma) clipped to [-1, 1], i.e. sigma in [0, 180] deg (Eq. 15)."""
     if u > 1.0:
         return 1.0
     if u < -1.0:
@@ -42,7 +42,7 @@ def saturation(u):
 
 @njit
 def virtual_control_gstar(f, drag_accel_ref, g0, x0, x1, x2_hat, alpha1, alpha2, alpha3, eps0):
-    """g*, the output-feedback virtual control with the integral term (Eq. 20), -."""
+    """g*, the output-feedback virtual control with the integral term (Eq. 23), -."""
     return (
         -f
         + drag_accel_ref
@@ -54,16 +54,16 @@ def virtual_control_gstar(f, drag_accel_ref, g0, x0, x1, x2_hat, alpha1, alpha2,
 
 @njit
 def nussbaum_law(u, nuss_x, gstar, gstar_rate, g0, drag, alpha2, eps0, tau, gamma_x, k, damping_cap, nuss_x_max):
-    """The Nussbaum control law (Eq. 21-22) driving the auxiliary system (Eq. 16).
+    """The Nussbaum control law (Eq. 24) driving the auxiliary system (Eq. 19).
 
     Parameters
     ----------
     u, nuss_x : auxiliary state u and Nussbaum argument X, -
-    gstar : virtual control g* (Eq. 20), -
+    gstar : virtual control g* (Eq. 23), -
     gstar_rate : estimate of dg*/dt (derivative filter), 1/s
-    g0, drag : Eq. (15) gain, m/s^4, and sensed drag, m/s^2
-    alpha2, eps0 : Eq. (20) coefficients (dg*/dx1 = -alpha2 / (eps0^2 g0))
-    tau, gamma_x, k : Eq. (16), (21) constants
+    g0, drag : Eq. (14) gain, m/s^4, and sensed drag, m/s^2
+    alpha2, eps0 : Eq. (23) coefficients (dg*/dx1 = -alpha2 / (eps0^2 g0))
+    tau, gamma_x, k : Eq. (19), (24) constants
     damping_cap : upper bound on the damping gain 1/2 (dg*/dx1 D)^2, 1/s (inf: paper-literal)
     nuss_x_max : projection bound on |X| (inf: paper-literal)
 
@@ -73,7 +73,7 @@ def nussbaum_law(u, nuss_x, gstar, gstar_rate, g0, drag, alpha2, eps0, tau, gamm
 
     Notes
     -----
-    G of Eq. (21) is  1/2 g0^2 g~ + 1/2 g~ (dg*/dx1 D)^2 - dg*/dt: every partial
+    G (defined after Eq. 24) is  1/2 g0^2 g~ + 1/2 g~ (dg*/dx1 D)^2 - dg*/dt: every partial
     derivative of g* the paper lists (t, x0, x1 through p, x2_hat) is replaced by
     the total derivative dg*/dt taken from the derivative filter, and the
     Young's-inequality term is written as g~ times the gain, which is the form
@@ -86,12 +86,12 @@ def nussbaum_law(u, nuss_x, gstar, gstar_rate, g0, drag, alpha2, eps0, tau, gamm
     damping = 0.5 * (dgstar_dx1 * drag) ** 2
     if damping > damping_cap:
         damping = damping_cap
-    big_g = 0.5 * g0 * g0 * g_err + damping * g_err - gstar_rate  # G(D, t), Eq. (21)
-    u_bar = slope * u / tau - big_g - k * g_err  # Eq. (22b)
+    big_g = 0.5 * g0 * g0 * g_err + damping * g_err - gstar_rate  # G(D, t), after Eq. (24)
+    u_bar = slope * u / tau - big_g - k * g_err  # Eq. (24b)
     x_eff = min(max(nuss_x, -nuss_x_max), nuss_x_max)  # projection inside RK4 stages
-    u_c = tau * nussbaum_gain(x_eff) * u_bar  # Eq. (22a)
-    du = (-u + u_c) / tau  # Eq. (16)
-    dx = gamma_x * u_bar * g_err  # Eq. (22a), adaptation of X
+    u_c = tau * nussbaum_gain(x_eff) * u_bar  # Eq. (24a)
+    du = (-u + u_c) / tau  # Eq. (19)
+    dx = gamma_x * u_bar * g_err  # Eq. (24a), adaptation of X
     # projection of X onto [-x_max, x_max]: stop the adaptation at the bound
     if (nuss_x >= nuss_x_max and dx > 0.0) or (nuss_x <= -nuss_x_max and dx < 0.0):
         dx = 0.0

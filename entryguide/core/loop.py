@@ -82,7 +82,7 @@ def closed_loop_rhs(t, y, prm, law, active, ref, dy, aux):
         gstar_raw = virtual_control_gstar(
             f, drag_accel_ref, g0, y[ly.Y_X0], x1, y[ly.Y_X2_HAT],
             prm[ly.P_ALPHA1], prm[ly.P_ALPHA2], prm[ly.P_ALPHA3], prm[ly.P_EPS0],
-        )  # Eq. (20)
+        )  # Eq. (23)
         gstar_max = prm[ly.P_GSTAR_MAX]
         gstar = min(max(gstar_raw, -gstar_max), gstar_max)  # demand limit (safeguard)
         # dg*/dt from a first-order derivative filter: z' = (g* - z)/tau_f, dg*/dt ~ z'
@@ -98,7 +98,7 @@ def closed_loop_rhs(t, y, prm, law, active, ref, dy, aux):
         dy[ly.Y_GSTAR_FILT] = gstar_rate
         demand = y[ly.Y_U]
     cos_bank = saturation(demand)  # sigma in [0, 180] deg
-    # input the observer assumes: the flown cos(sigma), or the paper-literal g(u) = tanh(u) (Eq. 19b)
+    # input the observer assumes: the flown cos(sigma), or the paper-literal g(u) = tanh(u) (Eq. 22b)
     g_obs = cos_bank
     if law == ly.LAW_NUSSBAUM and active != 0 and prm[ly.P_OBSERVER_SMOOTH_INPUT] != 0.0:
         g_obs = smooth_input(y[ly.Y_U])

@@ -1,4 +1,4 @@
-"""p, f and g0 (Eq. 14-15) against finite differences of D along flown trajectories."""
+"""p, f and g0 (Eq. 13-14) against finite differences of D along flown trajectories."""
 import numpy as np
 import pytest
 

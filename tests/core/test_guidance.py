@@ -1,4 +1,4 @@
-"""Nussbaum function, smooth input, virtual control (Eq. 20) and the law's Lyapunov identity (Eq. 21-22)."""
+"""Nussbaum function, smooth input, virtual control (Eq. 23) and the law's Lyapunov identity (Eq. 24)."""
 import math
 
 import numpy as np
@@ -58,7 +58,7 @@ def test_virtual_control_yields_the_designed_error_dynamics():
     f, ddref, g0, x0, x1, x2h = 0.3, -0.1, -0.02, 2.0, 0.5, -0.05
     a1, a2, a3, e0 = 1.982, 3.0, 0.1, 6.5
     gstar = virtual_control_gstar(f, ddref, g0, x0, x1, x2h, a1, a2, a3, e0)
-    # with g = g*: d2x1/dt2 = f - D*'' + g0 g* = -a3/e0^3 x0 - a2/e0^2 x1 - a1/e0 x2_hat (Eq. 20)
+    # with g = g*: d2x1/dt2 = f - D*'' + g0 g* = -a3/e0^3 x0 - a2/e0^2 x1 - a1/e0 x2_hat (Eq. 23)
     assert f - ddref + g0 * gstar == pytest.approx(-a3 / e0**3 * x0 - a2 / e0**2 * x1 - a1 / e0 * x2h, rel=1e-13)
 
 

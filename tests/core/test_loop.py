@@ -31,7 +31,7 @@ def _open_loop(setup, factors, bank_deg, dt):
 
 
 def _scipy_reference(setup, factors, bank_deg):
-    """Eq. (1) and (6) written again, independently, for scipy's DOP853."""
+    """Eq. (4) and (5) written again, independently, for scipy's DOP853."""
     r0 = setup.planet.radius_km * 1e3
     mu = setup.planet.mu_m3s2
     rho0, hs = setup.planet.density_ref_kgm3, setup.planet.scale_height_m

@@ -1,4 +1,4 @@
-"""The high-gain observer (Eq. 19) on its own: exact estimation error dynamics e' = (F0/eps) e."""
+"""The high-gain observer (Eq. 22) on its own: exact estimation error dynamics e' = (F0/eps) e."""
 import math
 
 import numpy as np
@@ -28,7 +28,7 @@ def test_estimate_converges_to_the_true_rate():
 
 
 def test_error_follows_the_F0_over_eps_dynamics():
-    """With an exact model the error e = x - x_hat solves e' = [[-h1/eps, 1], [-h2/eps^2, 0]] e (Eq. 19)."""
+    """With an exact model the error e = x - x_hat solves e' = [[-h1/eps, 1], [-h2/eps^2, 0]] e (Eq. 22)."""
     sol = _observer_on_sine(3.0)
     a = np.array([[-H1 / EPS, 1.0], [-H2 / EPS**2, 0.0]])
     e0 = np.array([0.0 - 0.5, 1.0 - (-1.0)])  # x(0) - x_hat(0)
