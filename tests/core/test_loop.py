@@ -237,3 +237,25 @@ def test_closed_loop_matches_independent_solve_ivp(law, factors, reference):
     assert abs(t["downrange_km"] - ref_terminal["downrange_km"]) * 1e3 < 1.0  # measured <= 0.10 m
     assert abs(t["h_final_km"] - ref_terminal["h_final_km"]) * 1e3 < 0.1  # measured <= 0.001 m
     assert t["t_final_s"] == pytest.approx(ref_terminal["t_final_s"], abs=0.01)
+
+
+def test_nussbaum_projection_bounds_x(reference):
+    """A large adaptation gain drives X to the projection bound, where it stays (no overflow)."""
+    s = Setup()
+    fast = dataclasses.replace(s, nussbaum=dataclasses.replace(s.nussbaum, gamma_x=5.0))
+    t = fly_entry(fast, "nussbaum", reference=reference).terminal
+    assert t["max_abs_nussbaum_x"] == s.safeguards.nussbaum_x_max
+    assert t["status"] != "non_finite" and math.isfinite(t["downrange_error_km"])
+
+
+def test_flight_past_the_end_of_the_reference_converges(reference):
+    """A slow vehicle outlives the reference table; its end is a located event, so halving the step
+    changes the terminal state by millimetres, not metres."""
+    base = Setup()
+    half = dataclasses.replace(base, numerics=dataclasses.replace(base.numerics, step_s=base.numerics.step_s / 2))
+    f = Factors(0.9, 0.7, 1.3, 0.6)
+    a = fly_entry(base, "hgogl", f, reference=reference).terminal
+    b = fly_entry(half, "hgogl", f, reference=reference).terminal
+    assert a["status"] == "ok" and a["t_final_s"] > reference.table.shape[0] * reference.dt_s
+    assert abs(a["downrange_km"] - b["downrange_km"]) * 1e3 < 0.5
+    assert abs(a["h_final_km"] - b["h_final_km"]) * 1e3 < 0.5
