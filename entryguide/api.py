@@ -18,12 +18,12 @@ SINGLE_JSON_KEYS = (
 )
 
 
-def cli_factors(mass: float, density: float, cl: float, cd: float) -> Factors:
-    """Dispersion factors from the command line, each checked against its allowed range."""
+def cli_factors(mass: float | None, density: float | None, cl: float | None, cd: float | None) -> Factors:
+    """Dispersion factors from the command line (None: 1), each checked against its allowed range."""
     fields = {f.name: f for f in dataclasses.fields(Factors)}
     values = {}
     for name, value in (("mass", mass), ("density", density), ("cl", cl), ("cd", cd)):
-        values[name] = check_value(f"--{name}-factor", value, fields[name])
+        values[name] = 1.0 if value is None else check_value(f"--{name}-factor", value, fields[name])
     return Factors(**values)
 
 
@@ -40,17 +40,21 @@ def single(config_path, law: str, bank_deg, mass, density, cl, cd) -> tuple[Flig
     return fly_entry(setup, law, factors, bank_deg, record_step_s=setup.numerics.record_step_s), setup
 
 
-def refly(folder, run: int | None, law: str | None):
+def refly(folder, run: int | None, law: str | None, conflicting: list[str] = ()):
     """Re-fly run ``run`` of a campaign folder exactly; returns (flight, stored row, setup)."""
     from entryguide.campaign import CampaignError, PLAN_FILE, Plan, part_path
     from entryguide.io import read_json, read_parquet
 
     if folder is None or run is None:
         raise ConfigError("--from/--run", "re-flying needs both --from DIR and --run N")
+    if conflicting:
+        raise ConfigError(conflicting[0], "cannot be combined with --from: the run is re-flown with the campaign's "
+                          "own configuration and factors")
     folder = Path(folder)
     if not (folder / PLAN_FILE).exists():
         raise CampaignError(f"--from: {folder} holds no campaign ({PLAN_FILE} missing)")
-    plan = Plan.from_dict(read_json(folder / PLAN_FILE)["plan"], source=str(folder / PLAN_FILE))
+    stored_plan = read_json(folder / PLAN_FILE)
+    plan = Plan.from_dict(stored_plan["plan"], source=str(folder / PLAN_FILE))
     if not 0 <= run < plan.runs:
         raise ConfigError("--run", f"must be in [0, {plan.runs - 1}] for this campaign, got {run}")
     law = law or plan.laws[0]
@@ -68,7 +72,9 @@ def refly(folder, run: int | None, law: str | None):
                       float(row["cd_factor"]))
     setup = campaign_setup(plan.config.setup, plan.config.montecarlo.observer_gain_eps)
     flight = fly_entry(setup, law, factors, record_step_s=setup.numerics.record_step_s)
-    return flight, row.to_dict(), setup
+    stored = row.to_dict()
+    stored["flown_by"] = f"entryguide {stored_plan.get('entryguide_version')} (git {stored_plan.get('git_revision')})"
+    return flight, stored, setup
 
 
 def _matches(flight: Flight, stored: dict) -> bool:
@@ -117,8 +123,16 @@ def single_report(flight: Flight, setup: Setup, stored: dict | None = None, writ
         f"max |drag error|     {t['max_abs_drag_error_ms2']:.4f} m/s^2   (feedback on {act})",
     ]
     if stored is not None:
-        same = "yes, exactly" if _matches(flight, stored) else "NO"
-        lines.append(f"re-flown run {int(stored['run'])}: matches the stored terminal values: {same}")
+        if _matches(flight, stored):
+            lines.append(f"re-flown run {int(stored['run'])}: matches the stored terminal values: yes, exactly")
+        else:
+            from entryguide import __version__
+            from entryguide.campaign import git_revision
+
+            lines.append(f"re-flown run {int(stored['run'])}: matches the stored terminal values: NO (stored "
+                         f"{stored['downrange_error_km']:+.4f} km downrange, {stored['altitude_error_km']:+.4f} km "
+                         f"altitude; campaign flown by {stored['flown_by']}, re-flown by entryguide {__version__} "
+                         f"(git {git_revision()}))")
     if written:
         lines.append("wrote " + " and ".join(str(p) for p in written))
     return "\n".join(lines)

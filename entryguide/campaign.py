@@ -268,7 +268,8 @@ def prepare_folder(folder: Path, plan: Plan, resume: bool) -> Plan:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(exc.errno, f"--out: cannot create {folder}: {exc.strerror or exc}") from None
-    write_json({"entryguide_version": __version__, "fingerprint": plan.fingerprint, "plan": plan.to_dict()}, plan_file)
+    write_json({"entryguide_version": __version__, "git_revision": git_revision(), "fingerprint": plan.fingerprint,
+                "plan": plan.to_dict()}, plan_file)
     return plan
 
 

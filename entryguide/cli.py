@@ -65,10 +65,14 @@ def single(
     config: Optional[Path] = ConfigOpt,
     bank_deg: Optional[float] = typer.Option(None, "--bank-deg", help="open-loop: constant bank, deg [0, 180] "
                                              "(default: the reference bank history)."),
-    mass_factor: float = typer.Option(1.0, "--mass-factor", help="Plant mass factor (0, 100]."),
-    density_factor: float = typer.Option(1.0, "--density-factor", help="Plant density factor (0, 100]."),
-    cl_factor: float = typer.Option(1.0, "--cl-factor", help="Plant C_L factor (0, 100]."),
-    cd_factor: float = typer.Option(1.0, "--cd-factor", help="Plant C_D factor (0, 100]."),
+    mass_factor: Optional[float] = typer.Option(None, "--mass-factor", help="Plant mass factor (0, 100] "
+                                                  "[default: 1]."),
+    density_factor: Optional[float] = typer.Option(None, "--density-factor", help="Plant density factor (0, 100] "
+                                                  "[default: 1]."),
+    cl_factor: Optional[float] = typer.Option(None, "--cl-factor", help="Plant C_L factor (0, 100] "
+                                                  "[default: 1]."),
+    cd_factor: Optional[float] = typer.Option(None, "--cd-factor", help="Plant C_D factor (0, 100] "
+                                                  "[default: 1]."),
     out: Optional[Path] = typer.Option(None, "--out", help="Folder for trajectory.parquet and reference.parquet."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the report."),
     from_dir: Optional[Path] = typer.Option(None, "--from", help="Campaign folder: re-fly one of its runs."),
@@ -80,7 +84,10 @@ def single(
         from entryguide import api
 
         if from_dir is not None or run is not None:
-            flight, stored, setup = api.refly(from_dir, run, law.value if law else None)
+            given = [opt for opt, v in (("--config", config), ("--bank-deg", bank_deg), ("--mass-factor", mass_factor),
+                                        ("--density-factor", density_factor), ("--cl-factor", cl_factor),
+                                        ("--cd-factor", cd_factor)) if v is not None]
+            flight, stored, setup = api.refly(from_dir, run, law.value if law else None, given)
         else:
             law_name = law.value if law else Law.nussbaum.value
             flight, setup = api.single(config, law_name, bank_deg, mass_factor, density_factor, cl_factor, cd_factor)

@@ -121,3 +121,10 @@ def test_reference_export(tmp_path):
     r = invoke("reference", "--out", str(tmp_path / "ref.parquet"))
     assert r.exit_code == 0, r.output
     assert len(pd.read_parquet(tmp_path / "ref.parquet")) > 1000
+
+
+def test_from_cannot_be_combined_with_other_inputs(tmp_path):
+    out = tmp_path / "mc"
+    assert invoke("montecarlo", "--runs", "3", "--out", str(out), "--no-progress").exit_code == 0
+    r = invoke("single", "--from", str(out), "--run", "1", "--density-factor", "1.1")
+    assert r.exit_code == 2 and "--density-factor" in r.output and "--from" in r.output
