@@ -170,7 +170,7 @@ def montecarlo(config_path, runs, laws, seed, workers, out, resume, save_traject
     folder = Path(out) if out is not None else default_folder()
     echo(f"campaign folder: {folder}")
     if resume:
-        _check_resume_options(folder, config_path, runs, laws, seed, save_trajectories, plan)
+        _check_resume_options(folder, config_path, runs, laws, seed, save_trajectories, plan, warn=echo)
     try:
         return run_campaign(plan, folder, workers, resume, progress, command)
     except CampaignInterrupted as exc:
@@ -180,15 +180,25 @@ def montecarlo(config_path, runs, laws, seed, workers, out, resume, save_traject
         raise typer.Exit(130)
 
 
-def _check_resume_options(folder, config_path, runs, laws, seed, save_trajectories, plan) -> None:
-    """With --resume, options that define the campaign must agree with the stored plan."""
+def _check_resume_options(folder, config_path, runs, laws, seed, save_trajectories, plan, warn=print) -> None:
+    """With --resume, options that define the campaign must agree with the stored plan; a change of code
+    version since the campaign started is reported."""
     from entryguide.campaign import PLAN_FILE, CampaignError, Plan
     from entryguide.io import read_json
 
     plan_file = Path(folder) / PLAN_FILE
     if not plan_file.exists():
         raise CampaignError(f"--resume: {folder} holds no campaign ({PLAN_FILE} missing)")
-    stored = Plan.from_dict(read_json(plan_file)["plan"], source=str(plan_file))
+    stored_file = read_json(plan_file)
+    stored = Plan.from_dict(stored_file["plan"], source=str(plan_file))
+    from entryguide import __version__
+    from entryguide.campaign import git_revision
+
+    then = (stored_file.get("entryguide_version"), stored_file.get("git_revision"))
+    now = (__version__, git_revision())
+    if then[1] is not None and then != now:
+        warn(f"warning: the campaign was started by entryguide {then[0]} (git {then[1]}) and is resumed by "
+             f"{now[0]} (git {now[1]}); chunks flown by different code may differ")
     given = any(v not in (None, [], False) for v in (config_path, runs, laws, seed, save_trajectories))
     if given and stored.fingerprint != plan.fingerprint:
         raise CampaignError(f"--resume: the options given differ from the campaign stored in {plan_file}; "

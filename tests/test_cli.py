@@ -128,3 +128,15 @@ def test_from_cannot_be_combined_with_other_inputs(tmp_path):
     assert invoke("montecarlo", "--runs", "3", "--out", str(out), "--no-progress").exit_code == 0
     r = invoke("single", "--from", str(out), "--run", "1", "--density-factor", "1.1")
     assert r.exit_code == 2 and "--density-factor" in r.output and "--from" in r.output
+
+
+def test_resume_by_other_code_is_reported(tmp_path):
+    from entryguide.io import read_json, write_json
+
+    out = tmp_path / "mc"
+    assert invoke("montecarlo", "--runs", "3", "--out", str(out), "--no-progress").exit_code == 0
+    plan = read_json(out / "campaign.json")
+    plan["git_revision"] = "0123abc"
+    write_json(plan, out / "campaign.json")
+    r = invoke("montecarlo", "--resume", "--out", str(out), "--no-progress")
+    assert r.exit_code == 0 and "warning: the campaign was started by entryguide" in r.output and "0123abc" in r.output
