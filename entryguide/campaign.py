@@ -328,8 +328,10 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
 
     todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks()
             if not (resume and _part_is_valid(part_path(folder, bd.BOUNDS_PART, a, b), plan, bd.BOUNDS_PART, a, b))]
-    for law in plan.laws:
-        for start, stop in plan.chunks():
+    # chunk-major: the laws' first chunks go to different workers, which compile their laws'
+    # loops side by side (each law has a compiled loop of its own, ``entryguide.core.loop``)
+    for start, stop in plan.chunks():
+        for law in plan.laws:
             ok = resume and _part_is_valid(part_path(folder, law, start, stop), plan, law, start, stop)
             if ok and traj_step:
                 ok = _part_is_valid(trajectory_part_path(folder, law, start, stop), plan, law, start, stop,
@@ -339,7 +341,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     total = len(plan.laws) * plan.runs
     remaining = sum(_law_runs(law, start, stop) for law, start, stop in todo)
     if todo:  # compile (or load from the kernel cache) here, before any worker starts
-        fly_many(setup, plan.laws[0], factors[:1], reference)  # one kernel serves every law
+        fly_many(setup, plan.laws[0], factors[:1], reference)  # forked workers inherit the first law's loop
         for law in plan.laws:  # law tables (e.g. Apollo's) are built once, before any worker forks
             law_table(setup, law, reference)
     model = factors.model

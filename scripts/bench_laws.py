@@ -8,7 +8,8 @@ Prints, all measured in this one invocation on the draws of the default campaign
   * the cost of the Gauss-Markov and the profiles atmosphere against constant factors for
     the tracking laws (issue 12: at most 1.5 times);
   * the cold compile and load time of everything `compare-laws` flies (a fresh process with
-    an empty kernel cache), and the warm start of the same process.
+    an empty kernel cache), and the warm start of the same process; the same for every law
+    (each law has a compiled loop of its own, so the cold cost grows with the laws flown).
 
 Usage:  python scripts/bench_laws.py [--runs 300] [--repeat 3] [--no-cold]
 """
@@ -24,11 +25,11 @@ import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-COMPILE_ALL = """
-import time
+COMPILE = """
+import sys, time
 t0 = time.perf_counter()
 from entryguide.simulate import compile_kernels
-compile_kernels()
+compile_kernels(laws=sys.argv[1:])
 print(f"{time.perf_counter() - t0:.2f}")
 """
 
@@ -77,15 +78,18 @@ def main() -> None:
                   "constant factors")
 
     if not args.no_cold:
-        with tempfile.TemporaryDirectory() as cache:
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            for kind in ("cold (empty cache)", "warm (cache filled)"):
-                t0 = time.perf_counter()
-                inner = subprocess.run([sys.executable, "-c", COMPILE_ALL], env=env, capture_output=True, text=True,
-                                       check=True).stdout.strip()
-                print(f"compile-laws kernels, {kind}: {time.perf_counter() - t0:6.2f} s wall "
-                      f"({inner} s inside the process)")
+        from entryguide.laws import CAMPAIGN_LAWS
 
+        for what, laws in (("compare-laws (nussbaum, hgogl)", ["nussbaum", "hgogl"]),
+                           (f"every law ({len(CAMPAIGN_LAWS)})", list(CAMPAIGN_LAWS))):
+            with tempfile.TemporaryDirectory() as cache:
+                env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+                for kind in ("cold (empty cache)", "warm (cache filled)"):
+                    t0 = time.perf_counter()
+                    inner = subprocess.run([sys.executable, "-c", COMPILE, *laws], env=env, capture_output=True,
+                                           text=True, check=True).stdout.strip()
+                    print(f"kernels of {what}, {kind}: {time.perf_counter() - t0:6.2f} s wall "
+                          f"({inner} s inside the process)")
 
 if __name__ == "__main__":
     main()
