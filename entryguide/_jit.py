@@ -33,9 +33,6 @@ compiles once (a cold start of `single` takes 9-10 s, a warm one 2-3 s).  Only t
 :data:`KEEP_KEYS` most recently used key folders are kept.  When no cache
 folder can be written, the kernels compile in memory on every run.
 
-A kernel that selects code by an integer argument at compile time (the closed loop,
-one machine code per law) is called from Python through :func:`specialised`.
-
 Setting ``NUMBA_DISABLE_JIT=1`` runs every kernel as plain Python.
 """
 from __future__ import annotations
@@ -51,8 +48,9 @@ from pathlib import Path
 import numba
 from numba.core import caching
 from numba.core.dispatcher import Dispatcher
+from numba.core.errors import NumbaExperimentalFeatureWarning
 
-__all__ = ["njit", "specialised", "cache_key", "cache_dir", "kernel_sources", "PACKAGE_DIR"]
+__all__ = ["njit", "cache_key", "cache_dir", "kernel_sources", "PACKAGE_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 KERNEL_GLOBS = ("core/**/*.py", "_jit.py")  # every file that defines compiled code
@@ -190,32 +188,9 @@ def _attach_cache(dispatcher) -> None:
                           RuntimeWarning, stacklevel=3)
 
 
-def specialised(dispatcher, position: int):
-    """A kernel entry point compiled once per value of its integer argument number ``position``.
-
-    The kernel marks that argument with ``numba.literally``, so numba compiles one machine
-    code per value (the closed loop: one loop per law, whose every law call is direct).
-    Called from Python with a plain int, numba would re-run its front end at every call
-    before finding that out; this wrapper asks for the literal specialisation itself, once
-    per value and argument types (from the cache when it holds it), and calls its entry point.
-    Inside other kernels call the dispatcher itself (``.dispatcher``).
-    """
-    if not isinstance(dispatcher, Dispatcher):  # NUMBA_DISABLE_JIT=1: plain Python
-        return dispatcher
-    entries: dict = {}
-
-    @functools.wraps(dispatcher.py_func)
-    def call(*args):
-        sig = [numba.typeof(a) for a in args]
-        sig[position] = numba.types.literal(int(args[position]))
-        sig = tuple(sig)
-        entry = entries.get(sig)
-        if entry is None:
-            entry = entries[sig] = dispatcher.compile(sig)
-        return entry(*args)
-
-    call.dispatcher = dispatcher
-    return call
+# the law registry (entryguide.core.laws) iterates over a tuple of compiled functions with
+# literal_unroll; numba flags that use of first-class functions as experimental
+warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 
 
 def njit(func=None, *, allocates: bool = False):

@@ -662,6 +662,23 @@ def analyse_sensitivity(folder: PathLike) -> "pd.DataFrame":
     ------
     CampaignError
         Not a finished campaign, or a folder in use.
+
+    Examples
+    --------
+    A Saltelli design of N = 2 for the 4 Table 2 factors: N (4 + 2) = 12 runs (far too
+    few for usable indices; a real study takes N = 256 or more).
+
+    >>> import pathlib, tempfile
+    >>> import entryguide
+    >>> from entryguide.config import config_from_dict
+    >>> design = config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 12}})
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "sobol"
+    >>> _ = entryguide.run_campaign(out, config=design, laws="hgogl", workers=1)
+    >>> table = entryguide.analyse_sensitivity(out)
+    >>> table["method"].iloc[0], table["input"].unique().tolist()
+    ('Sobol', ['mass', 'density', 'cl', 'cd'])
+    >>> sorted(p.name for p in out.glob("sensitivity.*"))
+    ['sensitivity.csv', 'sensitivity.md']
     """
     from entryguide.campaign import campaign_lock
     from entryguide.sensitivity import analyse

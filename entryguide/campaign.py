@@ -35,7 +35,9 @@ from entryguide.config import config_from_dict, config_to_dict
 from entryguide.errors import CampaignError, CampaignInterrupted
 from entryguide.io import (
     OutputError,
+    check_output_path,
     iter_parquet,
+    make_folder,
     parquet_appender,
     read_json,
     read_parquet,
@@ -218,6 +220,7 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
     import fcntl
 
     folder = Path(folder)
+    check_output_path(folder, "--out" if create else "campaign folder")
     if folder.exists() and not folder.is_dir():
         raise CampaignError(f"--out: {folder} is a file, not a folder")
     key = os.path.realpath(folder)
@@ -226,10 +229,7 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
         return
     made = create and not folder.exists()
     if create:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(exc.errno, f"--out: cannot create {folder}: {exc.strerror or exc}") from None
+        make_folder(folder)
     elif not folder.is_dir():
         raise CampaignError(f"{folder}: no such campaign folder")
     path = folder / LOCK_FILE
@@ -270,10 +270,7 @@ def prepare_folder(folder: Path, plan: Plan, resume: bool) -> Plan:
     if resume:
         return read_plan(folder, "--resume")[0]
     check_new_folder(folder)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(exc.errno, f"--out: cannot create {folder}: {exc.strerror or exc}") from None
+    make_folder(folder)
     write_json({**provenance(), "fingerprint": plan.fingerprint, "plan": plan.to_dict()}, folder / PLAN_FILE)
     return plan
 
@@ -328,8 +325,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
 
     todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks()
             if not (resume and _part_is_valid(part_path(folder, bd.BOUNDS_PART, a, b), plan, bd.BOUNDS_PART, a, b))]
-    # chunk-major: the laws' first chunks go to different workers, which compile their laws'
-    # loops side by side (each law has a compiled loop of its own, ``entryguide.core.loop``)
+    # chunk-major: the laws of one chunk of draws fly one after the other
     for start, stop in plan.chunks():
         for law in plan.laws:
             ok = resume and _part_is_valid(part_path(folder, law, start, stop), plan, law, start, stop)
@@ -341,7 +337,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     total = len(plan.laws) * plan.runs
     remaining = sum(_law_runs(law, start, stop) for law, start, stop in todo)
     if todo:  # compile (or load from the kernel cache) here, before any worker starts
-        fly_many(setup, plan.laws[0], factors[:1], reference)  # forked workers inherit the first law's loop
+        fly_many(setup, plan.laws[0], factors[:1], reference)  # one kernel serves every law
         for law in plan.laws:  # law tables (e.g. Apollo's) are built once, before any worker forks
             law_table(setup, law, reference)
     model = factors.model

@@ -27,7 +27,7 @@ class _Commands(TyperGroup):
             code = super().main(args, prog_name, complete_var, False, **extra)
         except ClickException as exc:
             where = f" (see: {exc.ctx.command_path} --help)" if getattr(exc, "ctx", None) is not None else ""
-            typer.echo("error: " + " ".join(exc.format_message().split()) + where, err=True)
+            typer.echo("error: " + _one_line(exc.format_message()) + where, err=True)
             sys.exit(exc.exit_code)
         except typer.Abort:
             typer.echo("aborted", err=True)
@@ -40,10 +40,22 @@ app = typer.Typer(cls=_Commands, add_completion=False, no_args_is_help=True, pre
                   "(Yan, He & Wei).")
 
 
+#: an error line is cut in its middle beyond this many characters (a huge bad value is never echoed whole)
+MAX_ERROR_CHARS = 400
+
+
+def _one_line(text: str) -> str:
+    """``text`` on one line, its middle cut when it is longer than MAX_ERROR_CHARS."""
+    text = " ".join(str(text).split())
+    if len(text) <= MAX_ERROR_CHARS:
+        return text
+    return f"{text[:250]} ...[{len(text) - 380} characters cut]... {text[-130:]}"
+
+
 def _fail(exc: Exception, debug: bool) -> None:
     if debug:
         raise exc
-    typer.echo(f"error: {exc}", err=True)
+    typer.echo(f"error: {_one_line(exc)}", err=True)
     raise typer.Exit(2)
 
 
@@ -63,6 +75,11 @@ def _guard(debug: bool):
             yield
         except Error as exc:
             _fail(exc, debug)
+        except OSError as exc:  # a path the user gave that the system refuses (too long, no permission, ...)
+            if debug:
+                raise
+            name = f": {exc.filename}" if exc.filename is not None else ""
+            _fail(OSError(f"{exc.strerror or exc}{name}"), False)
 
     return guard()
 

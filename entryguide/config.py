@@ -232,6 +232,10 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
         raise ConfigError("safeguards.damping_gain_cap_per_s",
                           f"k + cap = {n.k + sg.damping_gain_cap_per_s:g} 1/s is too stiff for step_s = {dt:g} s",
                           where("safeguards", "damping_gain_cap_per_s"))
+    if 1.0 <= sg.nussbaum_x_max < math.inf:  # N(X) = exp(X^2) cos(pi X / 2) <= 0 from |X| = 1 on
+        raise ConfigError("safeguards.nussbaum_x_max", f"must be in (0, 1) or inf (paper-literal), got "
+                          f"{sg.nussbaum_x_max:g}: N(X) = exp(X^2) cos(pi X/2) is <= 0 from |X| = 1 on, which "
+                          "reverses the control direction", where("safeguards", "nussbaum_x_max"))
     steps = setup.targets.time_limit_s / dt
     if steps > MAX_STEPS:
         raise ConfigError("numerics.step_s", f"targets.time_limit_s / step_s = {steps:.3g} steps; at most {MAX_STEPS:.0e} "
@@ -349,7 +353,7 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None) -> C
             raise ConfigError("atmosphere.perturbation", f"must be a table, got {excerpt(values)}",
                               loc.where("atmosphere.perturbation"))
         atmosphere = build_dataclass(AtmospherePerturbation, values, "atmosphere.perturbation", base.atmosphere, loc)
-        atmosphere = _resolve_profiles(atmosphere, setup, source, loc)
+        atmosphere = _resolve_profiles(atmosphere, setup, source, loc, dispersions)
     config = Config(setup=setup, dispersions=dispersions, montecarlo=mc, atmosphere=atmosphere, sensors=sensors)
     check_design(config, "montecarlo.runs", loc.where("montecarlo", "runs"))
     noisy = sensors.drag_noise_ms2 > 0.0 or sensors.lift_noise_ms2 > 0.0
@@ -361,8 +365,9 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None) -> C
                   source=source or base.source)
 
 
-def _resolve_profiles(atmosphere: AtmospherePerturbation, setup, source: str, loc) -> AtmospherePerturbation:
-    """A profiles file is named relative to its config file; it is read and validated here."""
+def _resolve_profiles(atmosphere: AtmospherePerturbation, setup, source: str, loc, dispersions=None
+                      ) -> AtmospherePerturbation:
+    """A profiles file is named relative to its config file; it is read, validated and its bytes' SHA-256 recorded."""
     if atmosphere.model != "profiles":
         return atmosphere
     if not atmosphere.file:
@@ -372,11 +377,21 @@ def _resolve_profiles(atmosphere: AtmospherePerturbation, setup, source: str, lo
     path = Path(atmosphere.file).expanduser()
     if not path.is_absolute() and source and Path(source).exists():
         path = Path(source).resolve().parent / path
-    from entryguide.dispersions import check_profile_coverage, read_profiles
+    from entryguide.dispersions import check_profile_coverage, file_sha256, read_profiles
 
     where = loc.where("atmosphere.perturbation", "file")
-    check_profile_coverage(read_profiles(str(path), where=where), setup, where)  # validates, or ConfigError
-    return dataclasses.replace(atmosphere, file=str(path))
+    profiles = read_profiles(str(path), where=where)  # validates, or ConfigError
+    digest = file_sha256(str(path))
+    if atmosphere.file_sha256 and atmosphere.file_sha256 != digest:
+        raise ConfigError("atmosphere.perturbation.file_sha256", f"{str(path)[:200]} has changed since it was "
+                          f"recorded (SHA-256 {digest[:12]}..., recorded {str(atmosphere.file_sha256)[:12]}...); "
+                          "restore the file, or start a new campaign", where)
+    entry = (dispersions or {}).get("entry_altitude")
+    top_offset_km = 0.0
+    if entry is not None:  # the highest entry altitude the draws can give
+        top_offset_km = entry.mean_km + 5.0 * entry.sigma_km if entry.distribution == "normal" else entry.high_km
+    check_profile_coverage(profiles, setup, where, max(top_offset_km, 0.0))
+    return dataclasses.replace(atmosphere, file=str(path), file_sha256=digest)
 
 
 def load_config(path: str | Path | None = None) -> Config:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
@@ -39,10 +39,15 @@ class DispersionModel:
 
     atmosphere: AtmospherePerturbation = AtmospherePerturbation()
     sensors: Sensors = Sensors()
+    #: the profiles model's resampled profiles, read once where the campaign starts and sent
+    #: with the chunks (workers need not see the file)
+    profiles: "Profiles | None" = field(default=None, compare=False, repr=False)
 
     @staticmethod
     def of(config: Config) -> "DispersionModel":
-        return DispersionModel(config.atmosphere, config.sensors)
+        atm = config.atmosphere
+        profiles = read_profiles(atm.file) if atm.model == "profiles" else None
+        return DispersionModel(atm, config.sensors, profiles)
 
     @property
     def noisy(self) -> bool:
@@ -206,6 +211,22 @@ class Profiles:
     names: tuple
 
 
+#: nodes of a resampled profile at most (0.01 km over 1000 km)
+MAX_PROFILE_NODES = 100_000
+
+
+@lru_cache(maxsize=8)
+def file_sha256(path: str) -> str:
+    """SHA-256 (hex) of a file's bytes."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 @lru_cache(maxsize=8)
 def read_profiles(path: str, where: str = "") -> Profiles:
     """Read, validate and resample a file of density-ratio profiles (CSV or parquet).
@@ -245,22 +266,31 @@ def read_profiles(path: str, where: str = "") -> Profiles:
         bad = others[int(np.argmax(~(np.isfinite(ratios) & (ratios > 0)).all(axis=0)))]
         raise ConfigError(field, f"{p}: density ratios must be finite and > 0 (column {bad!r})", where)
     dh = float(np.min(np.diff(alt)))
-    grid = np.arange(alt[0], alt[-1] + 0.5 * dh, dh)
+    n_nodes = math.ceil((alt[-1] - alt[0]) / dh - 1e-9) + 1  # the grid reaches the file's top altitude
+    if n_nodes > MAX_PROFILE_NODES:
+        raise ConfigError(field, f"{p}: altitude spacing {dh:.3g} km is too fine for {alt[-1] - alt[0]:.6g} km of "
+                          f"profile (resampled on the smallest spacing: {n_nodes} nodes, at most {MAX_PROFILE_NODES})",
+                          where)
+    grid = alt[0] + dh * np.arange(n_nodes)  # above the file's top (less than one spacing) the last value holds
     resampled = np.column_stack([np.interp(grid, alt, ratios[:, j]) for j in range(ratios.shape[1])])
     return Profiles(float(alt[0]) * 1e3, dh * 1e3, resampled, tuple(others))
 
 
-def check_profile_coverage(profiles: Profiles, setup, where: str = "") -> None:
-    """The profiles must cover the flight's altitudes: from below the target altitude to the entry interface."""
+def check_profile_coverage(profiles: Profiles, setup, where: str = "", entry_offset_km: float = 0.0) -> None:
+    """The profiles must cover the flight's altitudes: from 5 km below the target altitude to the
+    highest entry altitude the draws can give (``entry_offset_km`` above the entry interface)."""
     from entryguide.config import ConfigError
 
     lo_km = profiles.h0_m / 1e3
     hi_km = lo_km + (profiles.ratios.shape[0] - 1) * profiles.dh_m / 1e3
     need_lo = max(0.0, setup.targets.altitude_final_km - 5.0)
-    need_hi = setup.entry.altitude_km
-    if lo_km > need_lo or hi_km < need_hi:
+    need_hi = setup.entry.altitude_km + entry_offset_km
+    tol_km = 1e-6  # resampling rounds the file's altitudes
+    if lo_km > need_lo + tol_km or hi_km < need_hi - tol_km:
+        upto = "the entry interface" + (f" + {entry_offset_km:g} km of entry-altitude dispersion"
+                                         if entry_offset_km else "")
         raise ConfigError("atmosphere.perturbation.file", f"profiles cover {lo_km:g}-{hi_km:g} km; the flight needs "
-                          f"{need_lo:g}-{need_hi:g} km (target altitude - 5 km to the entry interface)", where)
+                          f"{need_lo:g}-{need_hi:g} km (target altitude - 5 km to {upto})", where)
 
 
 # ---------------------------------------------------------- to the kernels ----
@@ -271,7 +301,7 @@ def atmosphere_table(model: DispersionModel, draws: pd.DataFrame) -> np.ndarray 
     if atm.model == "gauss-markov":
         rows = [gauss_markov_profile(int(s), atm) for s in draws[ATMOSPHERE_SEED].to_numpy()]
     elif atm.model == "profiles":
-        prof = read_profiles(atm.file)
+        prof = model.profiles if model.profiles is not None else read_profiles(atm.file)
         rows = [(prof.h0_m, prof.dh_m, prof.ratios[:, int(k)]) for k in draws[ATMOSPHERE_PROFILE].to_numpy()]
     else:
         return None

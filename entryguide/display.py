@@ -25,7 +25,12 @@ def check_out_folder(out) -> None:
     """``--out`` of `single` must be a folder (or not exist yet): checked before anything flies."""
     from entryguide.errors import OutputError
 
-    if out is not None and Path(out).exists() and not Path(out).is_dir():
+    if out is None:
+        return
+    from entryguide.io import check_output_path
+
+    check_output_path(out)
+    if Path(out).exists() and not Path(out).is_dir():
         raise OutputError(errno.ENOTDIR, f"--out: {out} is a file, not a folder")
 
 

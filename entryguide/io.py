@@ -18,6 +18,26 @@ import pyarrow.parquet as pq
 from entryguide.errors import OutputError
 
 TMP_SUFFIX = ".tmp"
+#: folder levels an output path may have (pathlib's mkdir recurses once per missing level)
+MAX_PATH_LEVELS = 256
+
+
+def check_output_path(path, option: str = "--out") -> None:
+    """An output path too long or too deep to create is an OutputError, raised before anything runs."""
+    text = os.fspath(path)
+    levels = len(Path(text).parts)
+    if levels > MAX_PATH_LEVELS or len(text) > 4000:
+        raise OutputError(36, f"{option}: a path of {levels} levels and {len(text)} characters is too deep or too "
+                          f"long (at most {MAX_PATH_LEVELS} levels, 4000 characters)")  # 36: ENAMETOOLONG
+
+
+def make_folder(folder: Path, option: str = "--out") -> None:
+    """``mkdir -p`` of an output folder; an OutputError naming ``option`` if it cannot be made."""
+    check_output_path(folder, option)
+    try:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(exc.errno, f"{option}: cannot create {folder}: {exc.strerror or exc}") from None
 
 
 def _fsync_dir(path: Path) -> None:

@@ -277,6 +277,8 @@ class AtmospherePerturbation:
     grid_km: float = spec(1.0, 0.0, 50.0, "km", lo_open=True, doc="gauss-markov: node spacing of the tabulated process")
     top_km: float = spec(140.0, 1.0, 1000.0, "km", doc="gauss-markov: highest node (from 0 km)")
     file: str = spec("", doc="profiles: CSV or parquet file (relative to the config file)")
+    file_sha256: str = spec("", doc="profiles: SHA-256 of the file's bytes, recorded when the config is read "
+                            "(a value given must match the file: a campaign never flies an edited file unnoticed)")
 
 
 @dataclass(frozen=True)

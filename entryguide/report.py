@@ -534,9 +534,10 @@ def _bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list) -> list[Bloc
                         "removes. Two open-loop flights per draw, flown once and shared by every law."))
     b.append(Block("p", f"On these {fx['n_draws']} draws the floor alone has a standard deviation of "
                         f"{fx['floor_std_km']:.2f} km (from {fx['floor_min_km']:+.2f} to {fx['floor_max_km']:+.2f} km). "
-                        f"{fx['n_unreachable']} draw{'' if fx['n_unreachable'] == 1 else 's'} "
-                        f"({fx['unreachable_share'] * 100:.1f} %) cannot reach the target "
-                        f"downrange even flying full lift up from entry, by up to {-fx['worst_shortfall_km']:.1f} km"
+                        + (f"{fx['n_unreachable']} draw{'' if fx['n_unreachable'] == 1 else 's'} "
+                           f"({fx['unreachable_share'] * 100:.1f} %) cannot reach the target "
+                           f"downrange even flying full lift up from entry, by up to {-fx['worst_shortfall_km']:.1f} km"
+                           if fx["n_unreachable"] else "Every draw can reach the target downrange")
                         + (f" ({fx['lift_up_not_ok']} lift-up flights did not end at V_f)" if fx["lift_up_not_ok"] else "")
                         + (f"; the largest overshoot flying full lift down is {fx['worst_overshoot_km']:.1f} km"
                            if fx["worst_overshoot_km"] > 0 else "; no draw overshoots flying full lift down") + "."))
@@ -817,7 +818,8 @@ def _claims_blocks(runs: pd.DataFrame, summary: pd.DataFrame, nominal_terminal: 
         items.append(("Table 3's largest downrange errors (21.5 and 26.2 km) with Table 2 as plant factors",
                       "refuted" if beyond else "not refuted",
                       f"{beyond} draws ({beyond / max(fx['n_draws'], 1) * 100:.1f} %) fall short of 723.32 km by more than "
-                      f"{paper_dr:.1f} km even flying full lift up (the worst by {-fx['worst_shortfall_km']:.1f} km)"))
+                      f"{paper_dr:.1f} km even flying full lift up"
+                      + (f" (the worst by {-fx['worst_shortfall_km']:.1f} km)" if fx["n_unreachable"] else "")))
     rows = [["Claim", "verdict", "measured"]] + [[c, v, m] for c, v, m in items]
     b.append(Block("table", rows=rows))
     return b

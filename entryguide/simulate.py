@@ -264,9 +264,9 @@ def campaign_setup(setup: Setup, observer_gain_eps: float) -> Setup:
 def compile_kernels(setup: Setup | None = None, laws=("nussbaum", "hgogl")) -> None:
     """Compile (or load from the cache) the kernels a campaign of ``laws`` and its report fly.
 
-    Each law has a loop of its own (:mod:`entryguide.core.loop`), compiled the first time
-    it flies: this flies ``fly`` and ``fly_batch`` once for each of ``laws``, for the
-    reference designer (linear-bank) and for the bounds' open-loop flights.
+    Every law is compiled into the one loop, so the first flight of ``fly`` and of
+    ``fly_batch`` brings in everything (the reference designer's and the bounds' open-loop
+    flights too); the other laws' flights then check that each of ``laws`` flies.
     """
     setup = setup or Setup()
     reference = build_reference(setup)

@@ -14,7 +14,8 @@ from entryguide import api
 from entryguide.model import Factors, Setup
 from entryguide.simulate import fly_entry
 
-PUBLIC = ["fly", "run_campaign", "open_campaign", "build_report", "list_laws", "design_reference"]
+PUBLIC = ["fly", "run_campaign", "open_campaign", "build_report", "analyse_sensitivity", "list_laws",
+          "design_reference"]
 
 
 def test_every_public_function_has_a_numpydoc_docstring_with_an_example():
@@ -30,7 +31,7 @@ def test_the_docstring_examples_run(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     result = doctest.testmod(api, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, report=True)
     assert result.failed == 0
-    assert result.attempted >= 20  # every example line of the six functions ran
+    assert result.attempted >= 27  # every example line of the seven functions ran
 
 
 def test_import_is_light():

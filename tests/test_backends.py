@@ -83,7 +83,7 @@ def _kernel_stats():
     from entryguide._jit import cache_dir
     from entryguide.core.loop import fly_batch
 
-    if not fly_batch.dispatcher.stats.cache_hits and not fly_batch.dispatcher.stats.cache_misses:
+    if not fly_batch.stats.cache_hits and not fly_batch.stats.cache_misses:
         import numpy as np
 
         from entryguide.model import Setup
@@ -91,7 +91,7 @@ def _kernel_stats():
         from entryguide.simulate import fly_many
 
         fly_many(Setup(), "hgogl", np.ones((1, 4)), build_reference(Setup()))
-    stats = fly_batch.dispatcher.stats
+    stats = fly_batch.stats
     return str(stats.cache_path), sum(stats.cache_hits.values()), sum(stats.cache_misses.values()), str(cache_dir())
 
 

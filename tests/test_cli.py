@@ -214,6 +214,22 @@ def test_out_errors_come_before_anything_else(tmp_path):
     (busy / "x").write_text("x")
     r = invoke("montecarlo", "--runs", "2", "--out", str(busy))
     assert r.exit_code == 2 and r.output.startswith("error: --out:") and len(r.output.splitlines()) == 1
+    deep = str(tmp_path / ("d/" * 1500))  # pathlib's mkdir recursed once per level: a RecursionError traceback
+    for command in (["single"], ["montecarlo", "--runs", "2"]):
+        r = invoke(*command, "--out", deep)
+        assert r.exit_code == 2 and r.output.startswith("error: --out: a path of 15") and "too deep" in r.output
+        assert len(r.output.splitlines()) == 1 and len(r.output) < 500
+    assert not (tmp_path / "d").exists()  # refused before anything was made or flown
+
+
+@pytest.mark.parametrize("option", ["--backend", "--scheduler", "--config", "--out"])
+def test_a_huge_value_is_never_echoed_whole(tmp_path, option):
+    """Whatever the option, the error line stays short (its middle cut) and names the option."""
+    huge = "x" * 100_000
+    extra = ["--backend", "dask"] if option == "--scheduler" else []
+    r = invoke("montecarlo", "--runs", "2", *extra, option, huge)
+    assert r.exit_code == 2 and r.output.startswith("error: ") and len(r.output.splitlines()) == 1, r.output[:300]
+    assert len(r.output) <= 401 + len("error: ") + 40, len(r.output)
 
 
 @pytest.fixture(scope="module")
@@ -270,3 +286,10 @@ def test_other_damaged_campaign_files_are_named_with_their_fix(finished, tmp_pat
     r = invoke("report", str(folder))
     assert r.exit_code == 2 and len(r.output.splitlines()) == 1, r.output
     assert r.output.startswith(f"error: {path} is damaged (") and r.output.endswith(fix.format(folder=folder) + "\n")
+
+
+@pytest.mark.parametrize("args", [["report"], ["single", "--run", "0", "--from"], ["sensitivity"]])
+def test_a_huge_folder_name_is_one_short_line(args):
+    r = invoke(*args, "y" * 100_000)
+    assert r.exit_code == 2 and r.output.startswith("error: ") and len(r.output.splitlines()) == 1, r.output[:300]
+    assert len(r.output) < 500

@@ -20,6 +20,10 @@ def test_resolved_config_round_trips():
     assert config_from_dict(config_to_dict(c)) == c
     literal = config_from_dict({"safeguards": {"preset": "paper-literal"}})
     assert literal.setup.safeguards == Safeguards.paper_literal()
+    inf = float("inf")  # the paper as printed, written out here: every safeguard off, G by the chain rule
+    assert Safeguards.paper_literal() == Safeguards(
+        activation_drag_ms2=0.0, damping_gain_cap_per_s=inf, nussbaum_x_max=inf, gstar_filter_tau_s=0.5,
+        gstar_max=inf, observer_input="smooth", gstar_rate="analytic")
     assert config_from_dict(config_to_dict(literal)) == literal
 
 
@@ -49,6 +53,8 @@ def _error(tmp_path, text):
         ("[dispersions.mas]\n", ["dispersions.mas", "did you mean 'mass'"]),
         ("[observer]\nobserver_gain_eps = 0.01\n", ["observer.observer_gain_eps", "too fast"]),
         ("[safeguards]\npreset = \"literal\"\n", ["safeguards.preset", "paper-literal"]),
+        ("[safeguards]\nnussbaum_x_max = 1.0\n", ["bad.toml:2", "safeguards.nussbaum_x_max", "(0, 1) or inf",
+                                                  "reverses the control direction"]),
         ("[entry]\nflight_path_deg = 5.0\n", ["entry.flight_path_deg"]),
         ("[vehicle]\nlift_to_drag = \"high\"\n", ["vehicle.lift_to_drag", "number"]),
         ("[vehicle\n", ["not valid TOML"]),

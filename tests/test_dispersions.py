@@ -85,6 +85,62 @@ def test_profile_files_are_validated(tmp_path):
     cfg.write_text(f'[atmosphere.perturbation]\nmodel = "profiles"\nfile = "{short.name}"\n')
     with pytest.raises(ConfigError, match="the flight needs"):
         load_config(cfg)  # relative to the config file, and it does not cover 5-126.1 km
+    fine = _profiles_file(tmp_path, np.array([0.0, 1e-9, 150.0]), {"a": np.ones(3)}, "fine.csv")
+    with pytest.raises(ConfigError, match="too fine"):  # not 1.5e11 nodes of memory
+        read_profiles(str(fine))
+    top = _profiles_file(tmp_path, np.round(np.arange(0.0, 126.15, 0.1), 1), {"a": np.ones(1262)}, "top.csv")
+    cfg.write_text(f'[atmosphere.perturbation]\nmodel = "profiles"\nfile = "{top.name}"\n')
+    assert load_config(cfg).atmosphere.file == str(top)  # ends exactly at the entry interface, 126.1 km
+    cfg.write_text(f'[atmosphere.perturbation]\nmodel = "profiles"\nfile = "{good.name}"\n'
+                   '[dispersions.entry_altitude]\ndistribution = "uniform"\nlow_km = -1.0\nhigh_km = 30.0\n')
+    with pytest.raises(ConfigError, match="needs 5-156.1 km"):  # 150 km does not reach 126.1 + 30 km
+        load_config(cfg)
+
+
+def test_a_campaign_never_flies_an_edited_profiles_file(tmp_path):
+    """The file's SHA-256 is recorded with the config (so in the plan's fingerprint); a stored config whose
+    file has changed since is refused, as a resume or a re-flight reads it."""
+    import hashlib
+
+    from entryguide.config import config_to_dict
+
+    alt = np.arange(0.0, 151.0, 5.0)
+    path = _profiles_file(tmp_path, alt, {"a": np.ones_like(alt)})
+    cfg = config_from_dict({"atmosphere": {"perturbation": {"model": "profiles", "file": str(path)}}})
+    assert cfg.atmosphere.file_sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
+    stored = config_to_dict(cfg)
+    assert config_from_dict(stored).atmosphere == cfg.atmosphere
+    _profiles_file(tmp_path, alt, {"a": 1.01 * np.ones_like(alt)})  # the same name, other ratios
+    from entryguide.dispersions import file_sha256
+
+    file_sha256.cache_clear()
+    with pytest.raises(ConfigError, match="has changed since it was recorded"):
+        config_from_dict(stored)
+
+
+def test_a_drawn_profile_reaches_the_flight_without_its_file(tmp_path, reference):
+    """Profile k of the file fills the run's density-ratio nodes; the model carries the profiles (a Dask
+    worker never reads the file); a constant ratio of 1.2 flies as a density factor of 1.2."""
+    alt = np.arange(0.0, 151.0, 5.0)
+    path = _profiles_file(tmp_path, alt, {"one": np.ones_like(alt), "high": 1.2 * np.ones_like(alt)}, "two.csv")
+    cfg = config_from_dict({"atmosphere": {"perturbation": {"model": "profiles", "file": str(path)}}})
+    model = DispersionModel.of(cfg)
+    path.unlink()
+    read_profiles.cache_clear()
+    setup = Setup()
+    prm = parameter_vector(setup, "hgogl", params=law_parameters(setup, "hgogl"), ref_dt=reference.dt_s)
+    rows = pd.concat([_one("atmosphere_profile", 0), _one("atmosphere_profile", 1)], ignore_index=True)
+    batch = run_parameters(prm, rows, model)
+    assert batch.shape == (2, ly.N_PARAM + 31) and (batch[:, ly.P_ATM_N] == 31).all()
+    assert (batch[0, ly.N_PARAM:] == 1.0).all() and (batch[1, ly.N_PARAM:] == 1.2).all()
+    high = fly_entry(setup, "hgogl", reference=reference, draws=rows.iloc[[1]], model=model).terminal
+    low = fly_entry(setup, "hgogl", reference=reference, draws=rows.iloc[[0]], model=model).terminal
+    dense = fly_entry(setup, "hgogl", reference=reference, draws=_one("density_factor", 1.2)).terminal
+    nominal = fly_entry(setup, "hgogl", reference=reference).terminal
+    assert low["downrange_km"] == pytest.approx(nominal["downrange_km"], abs=1e-9)
+    assert abs(high["h_final_km"] - nominal["h_final_km"]) > 0.5  # hs ln 1.2 = 1.7 km
+    for key in ("downrange_km", "h_final_km", "crossrange_km"):
+        assert high[key] == pytest.approx(dense[key], abs=1e-6), key
 
 
 def test_noise_needs_a_sampled_law_and_saltelli_needs_its_design_size():
@@ -114,7 +170,8 @@ def test_every_dispersion_reaches_its_slot_and_changes_the_flight(spec, referenc
     prm = parameter_vector(setup, law, params=law_parameters(setup, law), ref_dt=reference.dt_s)
     row = _one(spec.column, value)
     batch = run_parameters(prm, row)
-    expected = value if spec.kind == "factor" else value * spec.si
+    to_si = {"km": 1e3, "ms": 1.0, "deg": math.pi / 180.0, "ms2": 1.0, "m": 1.0, "pct": 0.01}  # written again here
+    expected = value if spec.kind == "factor" else value * to_si[spec.unit]
     assert batch[0, getattr(ly, spec.slot)] == pytest.approx(expected, rel=1e-15)
     changed = np.flatnonzero(batch[0, :ly.N_PARAM] != prm[:ly.N_PARAM])
     assert set(changed) <= {getattr(ly, spec.slot)}  # and nothing else

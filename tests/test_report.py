@@ -81,6 +81,7 @@ def test_report_bounds_section_equals_its_definitions(report_dir):
         assert row["altitude error minus floor: mean (km)"] == f"{residual['mean']:.3f}"
         assert row["std (km)"] == f"{residual['std']:.3f}"
         assert row["downrange miss beyond the bound: median (km)"] == f"{excess['median']:.2f}"
+        assert row["p90 (km)"] == f"{excess['p90']:.2f}"
         assert row["p99 (km)"] == f"{excess['p99']:.2f}"
         assert row["unreachable draws"] == f"{(ok['downrange_bound_km'] != 0).mean() * 100:.1f} %"
     draws = runs[runs["law"] == "nussbaum"]

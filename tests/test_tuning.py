@@ -225,7 +225,12 @@ def test_report_section_equals_the_statistics_of_the_stored_rows(tuned_dir):
     claims = md.split("## The paper's claims against this campaign")[1].split("\n## ")[0]
     claim = next(line for line in claims.splitlines()
                  if line.startswith("| The proposed law beats HGOGL in downrange because of the law"))
-    holds = statistics(n)["std"] < statistics(h)["std"] and np.mean(n.abs() < h.abs()) > 0.5
+    from scipy import stats as st
+
+    # the ordering rule (tuning.ordering), written again: smaller std and a 95 % t interval of the paired mean
+    # |error| difference below 0
+    ci_high = diff.mean() + st.t.ppf(0.975, len(diff) - 1) * diff.std(ddof=1) / np.sqrt(len(diff))
+    holds = statistics(n)["std"] < statistics(h)["std"] and ci_high < 0
     assert ("| confirmed at equal tuning |" if holds else "| not resolved at equal tuning |") in claim
     assert f"downrange std {statistics(n)['std']:.2f} km against {statistics(h)['std']:.2f} km" in claim
     assert f"in {np.mean(n.abs() < h.abs()) * 100:.1f} % of the paired runs" in claim

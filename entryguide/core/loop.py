@@ -3,8 +3,7 @@
 ``fly`` integrates one entry and returns a status code (never raises);
 ``fly_batch`` flies many parameter vectors in one call (one task of a campaign).
 The law is reached only through the registry dispatchers of
-:mod:`entryguide.core.laws`; nothing here names a law.  The law index is a compile-time
-literal, so each law gets its own compiled loop (the first time it flies).
+:mod:`entryguide.core.laws`; nothing here names a law.
 
 Two ways to run the law:
 
@@ -26,9 +25,8 @@ of the reference table, guidance-cycle instants).
 import math
 
 import numpy as np
-from numba import literally
 
-from entryguide._jit import njit, specialised
+from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.actuator import bank_derivatives, clip, switching_functions
 from entryguide.core.atmosphere import gravity
@@ -310,15 +308,14 @@ def _sides(aux, sides):
 
 
 @njit(allocates=True)
-def fly_kernel(y0, prm, law, ref, tab, dt, record_every, traj, out):
+def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     """Fly one entry from ``y0`` until v = V_final or another termination.
 
     Parameters
     ----------
     y0 : (N_STATE,) initial state, SI
     prm : (N_PARAM,) parameters, SI (generic block and the law's block)
-    law : the law's index in entryguide.core.laws.LAWS (a compile-time literal: one
-        compiled loop per law; from Python call :data:`fly`)
+    law : the law's index in entryguide.core.laws.LAWS
     ref : (n, N_REF) reference table on the grid P_REF_DT
     tab : the law's own table (2-D; (1, 1) when it has none)
     dt : RK4 step, s
@@ -330,7 +327,6 @@ def fly_kernel(y0, prm, law, ref, tab, dt, record_every, traj, out):
     -------
     number of recorded rows
     """
-    literally(law)  # one compiled loop per law: every law call in it is direct
     n = ly.N_STATE
     y = y0.copy()
     y_new = np.empty(n)
@@ -551,18 +547,12 @@ def fly_kernel(y0, prm, law, ref, tab, dt, record_every, traj, out):
     return n_rec
 
 
-@njit(allocates=True)
-def fly_batch_kernel(y0, prm_batch, law, ref, tab, dt, record_every, traj_batch, n_rec_out, out_batch):
+@njit
+def fly_batch(y0, prm_batch, law, ref, tab, dt, record_every, traj_batch, n_rec_out, out_batch):
     """Fly every row of ``prm_batch``; results into ``out_batch`` (n, N_OUT).
 
     With record_every > 0, trajectories go to ``traj_batch`` (n, m, N_RECORD) and
     their lengths to ``n_rec_out``; otherwise ``traj_batch`` may be (n, 0, N_RECORD).
     """
-    literally(law)
     for j in range(prm_batch.shape[0]):
-        n_rec_out[j] = fly_kernel(y0, prm_batch[j], law, ref, tab, dt, record_every, traj_batch[j], out_batch[j])
-
-
-# the entry points called from Python (same arguments, ``law`` a plain int)
-fly = specialised(fly_kernel, 2)
-fly_batch = specialised(fly_batch_kernel, 2)
+        n_rec_out[j] = fly(y0, prm_batch[j], law, ref, tab, dt, record_every, traj_batch[j], out_batch[j])

@@ -11,7 +11,6 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from entryguide._jit import specialised
 from entryguide.core import layout as ly
 from entryguide.core.drag import control_gain_g0, drag_accel_f
 from entryguide.core.guidance import (
@@ -205,8 +204,7 @@ def _rhs(t, y, prm, reference):
     aux = np.zeros(ly.N_AUX)
     meas = np.zeros(ly.N_MEAS)
     held = np.zeros(ly.N_AUX)
-    # the law index is a compile-time literal of the loop's kernels: called from Python, specialise it
-    specialised(closed_loop_rhs, 3)(t, y, prm, NUSSBAUM, 1, reference.table, NO_TABLE, meas, held, dy, aux)
+    closed_loop_rhs(t, y, prm, NUSSBAUM, 1, reference.table, NO_TABLE, meas, held, dy, aux)
     return dy, aux
 
 

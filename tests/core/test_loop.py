@@ -132,14 +132,15 @@ def test_default_step_agrees_with_half_step_within_5_m(law, factors, reference):
     assert abs(a["h_final_km"] - b["h_final_km"]) * 1e3 < 5.0
 
 
-@pytest.mark.parametrize("law,downrange_m", [("nussbaum", 10.0), ("hgogl", 0.01), ("open-loop", 0.01)])
-def test_nominal_case_of_each_law_hits_both_targets(law, downrange_m, setup, reference):
+@pytest.mark.parametrize("law,downrange_m,tol_m", [("nussbaum", -9.0, 0.5), ("hgogl", 0.0, 0.01),
+                                                  ("open-loop", 0.0, 0.01)])
+def test_nominal_case_of_each_law_hits_both_targets(law, downrange_m, tol_m, setup, reference):
     """The nominal vehicle tracks its own reference: HGOGL and the reference bank open loop hit Table 1
     within a centimetre (measured 0.5 mm, 6 um); the Nussbaum law misses by -9.0 m downrange (the
     tanh-vs-sat mismatch of its auxiliary system, README "Safeguards"), altitude within 0.1 m."""
     t = fly_entry(setup, law, reference=reference).terminal
     assert t["status"] == "ok"
-    assert abs(t["downrange_error_km"]) * 1e3 < downrange_m
+    assert t["downrange_error_km"] * 1e3 == pytest.approx(downrange_m, abs=tol_m)  # signed: -9 m, not +9 m
     assert abs(t["altitude_error_km"]) * 1e3 < 0.1
 
 
