@@ -422,10 +422,9 @@ def load_nominal(folder: Path, laws: list[str]) -> tuple[dict, dict]:
 
 def store_ablation(folder: Path, config, fingerprint: str, workers: int = 1) -> None:
     """Fly the ablation variants on the campaign's draws (and their nominal cases) into folder/variants/."""
-    from entryguide.campaign import campaign_inputs
-    from entryguide.variants import ablation_variants, fly_variant_nominals, fly_variants, store_variants
+    from entryguide.variants import ablation_variants, fly_variant_nominals, fly_variants, store_variants, variant_inputs
 
-    setup, reference, draws, factors = campaign_inputs(config)
+    setup, reference, draws, factors = variant_inputs(config)
     variants = ablation_variants(setup)
     flown = fly_variants(variants, setup, reference, draws, factors, workers)
     nominal = fly_variant_nominals(variants, config.setup, reference)
@@ -579,10 +578,9 @@ def flight_like(setup: Setup) -> bool:
 
 def store_ideal_loop(folder: Path, config, fingerprint: str, workers: int = 1) -> None:
     """For a flight-like loop: fly the campaign's laws in the paper's ideal loop on the same draws."""
-    from entryguide.campaign import campaign_inputs
-    from entryguide.variants import Variant, fly_variant_nominals, fly_variants, store_variants
+    from entryguide.variants import Variant, fly_variant_nominals, fly_variants, store_variants, variant_inputs
 
-    setup, reference, draws, inputs = campaign_inputs(config)
+    setup, reference, draws, inputs = variant_inputs(config)
     variants = [Variant(law, f"{law}, ideal loop", law, ideal_loop_changes()) for law in config.montecarlo.laws]
     flown = fly_variants(variants, setup, reference, draws, inputs, workers)
     nominal = fly_variant_nominals(variants, config.setup, reference)
@@ -591,7 +589,7 @@ def store_ideal_loop(folder: Path, config, fingerprint: str, workers: int = 1) -
 
 def _realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
     """What the flight-like loop costs each law: its figures beside those of the ideal loop on the same draws."""
-    from entryguide.variants import load_variants
+    from entryguide.variants import load_variants, same_runs
 
     setup = plan.config.setup
     if not flight_like(setup):
@@ -612,6 +610,10 @@ def _realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> 
                         "`ok`." + ("" if fingerprint == plan.fingerprint else " (Flown for another plan of this folder.)")))
     rows = [["Law", "loop", "runs ok", "downrange mean (km)", "downrange std (km)", "abs downrange p99 (km)",
              "altitude mean (km)", "altitude std (km)", "mean time in saturation (s)", "abs crossrange p99 (km)"]]
+    runs = same_runs(runs, flown)  # the ideal loop flew the campaign's first VARIANT_RUNS draws
+    if len(runs["run"].unique()) < plan.runs:
+        b.append(Block("p", f"Both loops over the campaign's first {len(runs['run'].unique())} of {plan.runs} draws "
+                            "(the ideal loop flies at most that many)."))
     for law in laws:
         for label, sub in (("this campaign", runs[runs["law"] == law]), ("ideal", flown[flown["variant"] == law])):
             ok = sub[sub["status"] == "ok"]
@@ -696,13 +698,15 @@ def _ablation_rows(folder: Path, plan, runs: pd.DataFrame):
     return variant_summary(flown, variants, runs if has_bounds(runs) else None), nominal, fingerprint == plan.fingerprint
 
 
-def _ablation_blocks(rows, nominal, same_plan, folder: Path) -> list[Block]:
+def _ablation_blocks(rows, nominal, same_plan, folder: Path, plan_runs: int = 0) -> list[Block]:
     b = [Block("h2", "Ablation: which part of the paper's law does what")]
     if rows is None:
         b.append(Block("p", f"Not flown for this folder; `entryguide report {folder} --fly-nominal` flies it."))
         return b
+    flown_runs = max((r["runs"] for r in rows), default=0)
     b.append(Block("p", "The paper's law with one part changed at a time, and HGOGL, flown by `compare-laws` on the "
-                        "campaign's draws (same set-up and reference; statistics over runs with status `ok`); "
+                        + (f"campaign's first {flown_runs} draws" if flown_runs < plan_runs else "campaign's draws")
+                        + " (same set-up and reference; statistics over runs with status `ok`); "
                         "*nominal* is each variant's undispersed flight with the single-case observer epsilon."
                         + ("" if same_plan else " (These variants were flown for another plan of this folder.)")))
     table = [["Variant", "changes", "runs ok", "downrange mean (km)", "downrange std (km)", "altitude mean (km)",
@@ -939,7 +943,7 @@ def build_report(folder: Path, command: str = "", fly_nominal: bool = False) -> 
     b.extend(_bounds_blocks(runs, laws, figs))
     if "nussbaum" in laws:
         ablation, ablation_nominal, same_plan = _ablation_rows(folder, plan, runs)
-        b.extend(_ablation_blocks(ablation, ablation_nominal, same_plan, folder))
+        b.extend(_ablation_blocks(ablation, ablation_nominal, same_plan, folder, plan.runs))
         b.extend(tuning_blocks(folder, plan, runs))  # equal tuning (entryguide.tuning), with nussbaum and hgogl
         if "hgogl" in laws:
             b.extend(_claims_blocks(runs, summary, nominal_terminal, ablation, laws, tuned_claim(folder, plan, runs)))

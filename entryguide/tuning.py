@@ -45,7 +45,7 @@ import pandas as pd
 from entryguide.config import RK4_STABLE, ConfigError, build_dataclass, validate_setup
 from entryguide.model import Config, Setup
 from entryguide.stats import ABS_QUANTITIES, QUANTITIES
-from entryguide.variants import Variant, fly_variant_nominals, fly_variants, load_variants, store_variants
+from entryguide.variants import Variant, fly_variant_nominals, fly_variants, load_variants, same_runs, store_variants
 
 TUNING = "tuning"  #: variants/tuning.parquet (the tuned gains on the campaign's draws) and variants/tuning.json
 TUNED_LAWS = ("nussbaum", "hgogl")
@@ -327,9 +327,9 @@ def default_variants(laws=TUNED_LAWS) -> list[Variant]:
 
 def fly_on_campaign(config: Config, variants: list[Variant], workers: int = 1):
     """(rows, nominal terminal values) of ``variants`` on the campaign's own (evaluation) draws."""
-    from entryguide.campaign import campaign_inputs
+    from entryguide.variants import variant_inputs
 
-    setup, reference, draws, factors = campaign_inputs(config)
+    setup, reference, draws, factors = variant_inputs(config)
     return fly_variants(variants, setup, reference, draws, factors, workers), \
         fly_variant_nominals(variants, config.setup, reference)
 
@@ -524,7 +524,7 @@ def tuned_claim(folder: Path, plan, runs: pd.DataFrame) -> tuple[str, str, str] 
     tuned = flown[flown["variant"].str.startswith("tuned_")]
     if set(tuned["law"]) != set(TUNED_LAWS):
         return None
-    cmp = comparison(runs[runs["law"].isin(TUNED_LAWS)], tuned)
+    cmp = comparison(same_runs(runs[runs["law"].isin(TUNED_LAWS)], tuned), tuned)  # the same draws
     p = cmp["tuned"]["pairs"][("nussbaum", "downrange_error_km", True)]
     std = [cmp["tuned"]["laws"][law]["downrange_error_km"]["std"] for law in TUNED_LAWS]
     verdicts = {"holds": "confirmed", "is reversed": "refuted", "is not resolved": "not resolved"}
@@ -547,8 +547,10 @@ def tuning_blocks(folder: Path, plan, runs: pd.DataFrame) -> list:
         b.append(Block("p", f"Not flown for this folder; `entryguide report {folder} --fly-nominal` flies it."))
         return b
     result, flown, _, nominal, fingerprint = stored
-    b.append(Block("p", procedure_text(result) + " The tuned gains are then flown on this campaign's draws; the "
-                        "default columns are the campaign's own runs." + ("" if fingerprint == plan.fingerprint else
+    n_flown = flown["run"].nunique()
+    on = f"the first {n_flown} of this campaign's {plan.runs} draws" if n_flown < plan.runs else "this campaign's draws"
+    b.append(Block("p", procedure_text(result) + f" The tuned gains are then flown on {on}; the "
+                        "default columns are the campaign's own runs of the same draws." + ("" if fingerprint == plan.fingerprint else
                                                                          " (This search was flown for another plan "
                                                                          "of this folder.)")))
     b.append(Block("table", rows=gains_rows(result, nominal)))
@@ -560,7 +562,7 @@ def tuning_blocks(folder: Path, plan, runs: pd.DataFrame) -> list:
     if set(tuned["law"]) != set(TUNED_LAWS):
         b.append(Block("p", "A law has no feasible candidate: the ordering at equal tuning is not judged."))
         return b
-    cmp = comparison(runs[runs["law"].isin(TUNED_LAWS)], tuned)
+    cmp = comparison(same_runs(runs[runs["law"].isin(TUNED_LAWS)], tuned), tuned)  # the same draws
     b.append(Block("p", "Table 3 on this campaign's draws, at the default and at the tuned gains:"))
     b.append(Block("table", rows=side_by_side_rows(cmp)))
     b.append(Block("p", verdict(cmp)))

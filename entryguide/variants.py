@@ -23,6 +23,9 @@ from entryguide.model import Safeguards, Setup
 from entryguide.reference import Reference
 
 VARIANTS_DIR = "variants"
+#: the ablation, the tuned gains and the ideal loop fly on the campaign's first this many draws (paired
+#: with the same runs of the campaign), so a report's cost does not grow with a large campaign
+VARIANT_RUNS = 1000
 ABLATION = "ablation"
 
 
@@ -88,6 +91,20 @@ def _fly_task(_context, task):
     _, setup, law, reference, factors = task
     out, _, _ = fly_many(setup, law, factors, reference)
     return terminal_table(setup, out, law)
+
+
+def variant_inputs(config):
+    """``campaign_inputs`` of the campaign's first :data:`VARIANT_RUNS` runs: (setup, reference, draws, inputs)."""
+    from entryguide.campaign import campaign_inputs
+
+    setup, reference, draws, inputs = campaign_inputs(config)
+    n = min(len(draws), VARIANT_RUNS)
+    return setup, reference, draws.iloc[:n], inputs[:n]
+
+
+def same_runs(runs: pd.DataFrame, flown: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the campaign's ``runs`` whose run index is among the ``flown`` variant rows."""
+    return runs[runs["run"].isin(flown["run"].unique())]
 
 
 def fly_variants(variants: list[Variant], base: Setup, reference: Reference, draws: pd.DataFrame,

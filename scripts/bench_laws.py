@@ -39,6 +39,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurement")
+    ap.add_argument("--only-atmosphere", action="store_true", help="only the atmosphere models' costs")
     args = ap.parse_args()
 
     from entryguide.campaign import campaign_inputs, plan_with
@@ -46,12 +47,13 @@ def main() -> None:
     from entryguide.dispersions import DispersionModel, sample_draws
     from entryguide.laws import CAMPAIGN_LAWS
     from entryguide.model import Config
-    from entryguide.simulate import kernel_ms_per_run
+    from entryguide.simulate import fly_many, kernel_ms_per_run
 
     print(f"{os.cpu_count()} cores; {args.runs} runs of the default campaign's draws; best of {args.repeat}; "
           "process time")
     flight = tomllib.loads((ROOT / "configs" / "flight.toml").read_text())
-    for label, config in (("paper loop", Config()), ("flight.toml", config_from_dict(flight))):
+    for label, config in (() if args.only_atmosphere else (("paper loop", Config()),
+                                                            ("flight.toml", config_from_dict(flight)))):
         setup, ref, draws, _ = campaign_inputs(plan_with(config, runs=args.runs).config)
         costs = {law: kernel_ms_per_run(setup, law, draws, ref, args.repeat)[0]
                  for law in CAMPAIGN_LAWS}
@@ -66,18 +68,26 @@ def main() -> None:
             "model": "profiles", "file": str(ROOT / "configs" / "profiles-example.csv")}}},
     }
     for law in ("nussbaum", "hgogl"):
-        costs = {}
+        # the passes alternate between the models (best of 4 x --repeat each): on a shared machine whose
+        # speed drifts by tens of % within a minute, only passes taken side by side give a fair ratio
+        prepared = {}
         for label, data in models.items():
             config = config_from_dict(data)
             setup, ref, _, _ = campaign_inputs(config)
-            draws = sample_draws(config)
-            model = DispersionModel.of(config)
-            costs[label] = kernel_ms_per_run(setup, law, draws, ref, args.repeat, model)[0]
+            prepared[label] = (setup, ref, sample_draws(config), DispersionModel.of(config))
+            fly_many(setup, law, prepared[label][2][:2], ref, model=prepared[label][3])  # compile / load
+        best = dict.fromkeys(models, float("inf"))
+        for _ in range(4 * args.repeat):
+            for label, (setup, ref, draws, model) in prepared.items():
+                t0 = time.process_time()
+                fly_many(setup, law, draws, ref, model=model)
+                best[label] = min(best[label], time.process_time() - t0)
+        costs = {label: b / args.runs * 1e3 for label, b in best.items()}
         for label, ms in costs.items():
             print(f"atmosphere {label:20s} {law:9s} {ms:7.3f} ms/run   {ms / costs['constant factors']:5.2f} x "
                   "constant factors")
 
-    if not args.no_cold:
+    if not (args.no_cold or args.only_atmosphere):
         from entryguide.laws import CAMPAIGN_LAWS
 
         for what, laws in (("compare-laws (nussbaum, hgogl)", ["nussbaum", "hgogl"]),

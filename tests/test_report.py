@@ -172,3 +172,33 @@ def test_report_of_an_empty_missing_or_unfinished_folder_exits_2(tmp_path):
     (out / "manifest.json").unlink()  # as after an interruption
     r = runner.invoke(app, ["report", str(out)])
     assert r.exit_code == 2 and f"complete it with: entryguide montecarlo --resume --out {out}" in r.output
+
+
+def test_variants_fly_on_at_most_variant_runs_draws_paired_with_the_campaign(compare_folder, tmp_path, monkeypatch):
+    """A large campaign's report flies the ablation and the tuned gains on its first VARIANT_RUNS draws only,
+    says so, and compares them with the campaign's rows of the same draws (not with all of them)."""
+    import shutil
+
+    import entryguide
+    from entryguide import variants
+
+    folder = tmp_path / "cmp"
+    shutil.copytree(compare_folder, folder)
+    shutil.rmtree(folder / "variants")
+    monkeypatch.setattr(variants, "VARIANT_RUNS", 10)
+    entryguide.build_report(folder, fly_nominal=True)
+    md = (folder / "report.md").read_text()
+    assert "flown by `compare-laws` on the campaign's first 10 draws" in md
+    rows = _table_rows(md, "Ablation: which part of the paper's law does what")
+    assert rows["HGOGL"]["runs ok"] == "10/10"
+    flown = pd.read_parquet(folder / "variants" / "ablation.parquet")
+    assert set(flown["run"]) == set(range(10))
+    tuned = pd.read_parquet(folder / "variants" / "tuning.parquet")
+    assert set(tuned["run"]) == set(range(10))
+    runs = pd.read_parquet(folder / "runs.parquet")
+    first = runs[(runs["law"] == "nussbaum") & (runs["run"] < 10)]["downrange_error_km"]
+    section = md.split("## Equal tuning")[1].split("\n## ")[0]
+    assert "flown on the first 10 of this campaign's 24 draws" in section
+    for label, key in (("Average", "mean"), ("Standard deviation", "std")):
+        row = next(line for line in section.splitlines() if line.startswith(f"| Downrange error (km): {label} |"))
+        assert row.split("|")[2].strip() == f"{statistics(first)[key]:.4f}"  # nussbaum, default gains
