@@ -325,9 +325,8 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
 
     todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks()
             if not (resume and _part_is_valid(part_path(folder, bd.BOUNDS_PART, a, b), plan, bd.BOUNDS_PART, a, b))]
-    # chunk-major: the laws of one chunk of draws fly one after the other
-    for start, stop in plan.chunks():
-        for law in plan.laws:
+    for law in plan.laws:
+        for start, stop in plan.chunks():
             ok = resume and _part_is_valid(part_path(folder, law, start, stop), plan, law, start, stop)
             if ok and traj_step:
                 ok = _part_is_valid(trajectory_part_path(folder, law, start, stop), plan, law, start, stop,

@@ -5,6 +5,7 @@ killed process is at worst a stray ``*.tmp`` that :func:`remove_stale_temp` clea
 """
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -27,8 +28,8 @@ def check_output_path(path, option: str = "--out") -> None:
     text = os.fspath(path)
     levels = len(Path(text).parts)
     if levels > MAX_PATH_LEVELS or len(text) > 4000:
-        raise OutputError(36, f"{option}: a path of {levels} levels and {len(text)} characters is too deep or too "
-                          f"long (at most {MAX_PATH_LEVELS} levels, 4000 characters)")  # 36: ENAMETOOLONG
+        raise OutputError(errno.ENAMETOOLONG, f"{option}: a path of {levels} levels and {len(text)} characters is too deep or too "
+                          f"long (at most {MAX_PATH_LEVELS} levels, 4000 characters)")
 
 
 def make_folder(folder: Path, option: str = "--out") -> None:

@@ -261,18 +261,16 @@ def campaign_setup(setup: Setup, observer_gain_eps: float) -> Setup:
     return replace(setup, observer=replace(setup.observer, observer_gain_eps=observer_gain_eps))
 
 
-def compile_kernels(setup: Setup | None = None, laws=("nussbaum", "hgogl")) -> None:
-    """Compile (or load from the cache) the kernels a campaign of ``laws`` and its report fly.
+def compile_kernels(setup: Setup | None = None) -> None:
+    """Compile (or load from the cache) every kernel a campaign and its report fly.
 
-    Every law is compiled into the one loop, so the first flight of ``fly`` and of
-    ``fly_batch`` brings in everything (the reference designer's and the bounds' open-loop
-    flights too); the other laws' flights then check that each of ``laws`` flies.
+    Every law is compiled into the one loop, so one flight of ``fly`` and one of
+    ``fly_batch`` bring in everything (the reference designer's open-loop flights too).
     """
     setup = setup or Setup()
     reference = build_reference(setup)
-    for law in dict.fromkeys(("open-loop", *laws)):
-        fly_entry(setup, law, reference=reference, record_step_s=setup.numerics.record_step_s)
-        fly_many(setup, law, np.ones((1, 4)), reference)
+    fly_entry(setup, "hgogl", reference=reference, record_step_s=setup.numerics.record_step_s)
+    fly_many(setup, "hgogl", np.ones((1, 4)), reference)
 
 
 def kernel_ms_per_run(setup: Setup, law: str, draws, reference: Reference, repeat: int = 3,

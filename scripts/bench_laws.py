@@ -8,8 +8,7 @@ Prints, all measured in this one invocation on the draws of the default campaign
   * the cost of the Gauss-Markov and the profiles atmosphere against constant factors for
     the tracking laws (issue 12: at most 1.5 times);
   * the cold compile and load time of everything `compare-laws` flies (a fresh process with
-    an empty kernel cache), and the warm start of the same process; the same for every law
-    (each law has a compiled loop of its own, so the cold cost grows with the laws flown).
+    an empty kernel cache; one loop holds every law), and the warm start of the same process.
 
 Usage:  python scripts/bench_laws.py [--runs 300] [--repeat 3] [--no-cold]
 """
@@ -26,10 +25,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPILE = """
-import sys, time
+import time
 t0 = time.perf_counter()
 from entryguide.simulate import compile_kernels
-compile_kernels(laws=sys.argv[1:])
+compile_kernels()
 print(f"{time.perf_counter() - t0:.2f}")
 """
 
@@ -88,18 +87,14 @@ def main() -> None:
                   "constant factors")
 
     if not (args.no_cold or args.only_atmosphere):
-        from entryguide.laws import CAMPAIGN_LAWS
-
-        for what, laws in (("compare-laws (nussbaum, hgogl)", ["nussbaum", "hgogl"]),
-                           (f"every law ({len(CAMPAIGN_LAWS)})", list(CAMPAIGN_LAWS))):
-            with tempfile.TemporaryDirectory() as cache:
-                env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-                for kind in ("cold (empty cache)", "warm (cache filled)"):
-                    t0 = time.perf_counter()
-                    inner = subprocess.run([sys.executable, "-c", COMPILE, *laws], env=env, capture_output=True,
-                                           text=True, check=True).stdout.strip()
-                    print(f"kernels of {what}, {kind}: {time.perf_counter() - t0:6.2f} s wall "
-                          f"({inner} s inside the process)")
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            for kind in ("cold (empty cache)", "warm (cache filled)"):
+                t0 = time.perf_counter()
+                inner = subprocess.run([sys.executable, "-c", COMPILE], env=env, capture_output=True, text=True,
+                                       check=True).stdout.strip()
+                print(f"kernels of every law, {kind}: {time.perf_counter() - t0:6.2f} s wall "
+                      f"({inner} s inside the process)")
 
 if __name__ == "__main__":
     main()

@@ -37,7 +37,7 @@ def main() -> None:
     try:
         workers = check_workers(args.workers)
         config = plan_with(load_config(args.config), args.eval_runs, args.eval_seed, list(TUNED_LAWS)).config
-        compile_kernels(config.setup, config.montecarlo.laws)  # before any worker forks
+        compile_kernels(config.setup)  # before any worker forks
         t0 = time.perf_counter()
         result = tune(config, args.runs, args.seed, args.grid, workers)
     except ConfigError as exc:
