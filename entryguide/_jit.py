@@ -193,13 +193,16 @@ def _attach_cache(dispatcher) -> None:
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 
 
-def njit(func=None, *, allocates: bool = False):
+def njit(func=None, *, allocates: bool = False, inline: str = "never"):
     """Compile ``func`` with the project's numba policy (keyed cache, no fastmath, nogil, no refcounting).
 
     ``allocates=True`` for a kernel that creates arrays (it keeps numba's reference
     counting); every other kernel may only read and write the arrays it is given.
+    ``inline="always"`` inlines the kernel into its callers in numba's IR: only for the
+    small kernels of the right-hand side (a call passes every array as seven machine
+    words; LLVM does not inline across numba's per-function modules).
     """
-    options = dict(cache=False, fastmath=False, nogil=True, error_model="numpy")
+    options = dict(cache=False, fastmath=False, nogil=True, error_model="numpy", inline=inline)
     if not allocates:
         options["_nrt"] = False
 

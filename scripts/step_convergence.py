@@ -3,9 +3,12 @@
 Prints, for each law, the largest and 99th-percentile terminal downrange and altitude
 differences between step h and h/2 over the draws of `entryguide montecarlo` (Table 2,
 seed of the config, observer eps of the campaign), and the observed order on one
-saturating Table 2 corner.
+saturating Table 2 corner.  With ``--config``, the campaign of that file instead (its
+atmosphere, sensors and loop): the median and largest terminal downrange and crossrange
+differences of each step from a 0.0125 s step.
 
 Usage:  python scripts/step_convergence.py [--runs 1000]
+        python scripts/step_convergence.py --config configs/gm.toml --runs 40
 """
 from __future__ import annotations
 
@@ -16,14 +19,44 @@ import math
 import numpy as np
 
 from entryguide.campaign import campaign_inputs, plan_with
+from entryguide.config import load_config
+from entryguide.dispersions import DispersionModel
 from entryguide.model import Config, Factors, Numerics
 from entryguide.simulate import fly_entry, fly_many, terminal_table
+
+
+def against_fine_step(path: str, runs: int) -> None:
+    """Terminal differences of steps 0.2, 0.1 and 0.05 s from 0.0125 s on the campaign of ``path``."""
+    config = plan_with(load_config(path), runs=runs).config
+    base, reference, draws, _ = campaign_inputs(config)
+    model = DispersionModel.of(config)
+    steps = (0.2, 0.1, 0.05, 0.0125)
+    for law in ("nussbaum", "hgogl"):
+        t = {}
+        for dt in steps:
+            setup = dataclasses.replace(base, numerics=dataclasses.replace(base.numerics, step_s=dt))
+            out, _, _ = fly_many(setup, law, draws, reference, model=model)
+            t[dt] = terminal_table(setup, out)
+        for dt in steps:
+            d = t[dt]["downrange_km"]
+            print(f"{law:9s} step {dt:6.4f} s: downrange std {np.std(d):7.3f} km, p95 of |downrange - median| "
+                  f"{np.percentile(np.abs(d - np.median(d)), 95):7.3f} km")
+        for dt in steps[:-1]:
+            ds = np.abs(t[dt]["downrange_km"] - t[steps[-1]]["downrange_km"]) * 1e3
+            dc = np.abs(t[dt]["crossrange_km"] - t[steps[-1]]["crossrange_km"]) * 1e3
+            print(f"{law:9s} step {dt:5.3f} s vs 0.0125 s over {len(ds)} runs of {path}: downrange median "
+                  f"{np.median(ds):8.3f} m, max {ds.max():8.3f} m; crossrange median {np.median(dc):8.3f} m, "
+                  f"max {dc.max():8.3f} m")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--config", help="a campaign config: differences from a 0.0125 s step instead")
     args = ap.parse_args()
+    if args.config:
+        against_fine_step(args.config, args.runs)
+        return
     config = plan_with(Config(), runs=args.runs).config
     # one reference for every step: only the closed loop's step changes
     base, reference, _, factors = campaign_inputs(config)

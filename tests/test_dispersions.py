@@ -18,7 +18,7 @@ from entryguide.dispersions import (
     sample_draws,
     saltelli_base,
 )
-from entryguide.model import DISPERSED, AtmospherePerturbation, Config, Sensors, Setup, parameter_vector
+from entryguide.model import DISPERSED, AtmospherePerturbation, Config, Numerics, Sensors, Setup, parameter_vector
 from entryguide.simulate import fly_entry, law_parameters
 
 
@@ -127,7 +127,10 @@ def test_a_drawn_profile_reaches_the_flight_without_its_file(tmp_path, reference
     model = DispersionModel.of(cfg)
     path.unlink()
     read_profiles.cache_clear()
-    setup = Setup()
+    # a profiled run places the law's kinks on the dense output (the loop's rule), the constant-factor run by
+    # partial RK4 steps; at a 0.05 s step they differ by 4e-6 km in crossrange (the most sensitive: the sqrt in
+    # sin(sigma) at a saturated bank), below 1e-6 km in downrange and altitude
+    setup = Setup(numerics=Numerics(step_s=0.05))
     prm = parameter_vector(setup, "hgogl", params=law_parameters(setup, "hgogl"), ref_dt=reference.dt_s)
     rows = pd.concat([_one("atmosphere_profile", 0), _one("atmosphere_profile", 1)], ignore_index=True)
     batch = run_parameters(prm, rows, model)
@@ -139,8 +142,8 @@ def test_a_drawn_profile_reaches_the_flight_without_its_file(tmp_path, reference
     nominal = fly_entry(setup, "hgogl", reference=reference).terminal
     assert low["downrange_km"] == pytest.approx(nominal["downrange_km"], abs=1e-9)
     assert abs(high["h_final_km"] - nominal["h_final_km"]) > 0.5  # hs ln 1.2 = 1.7 km
-    for key in ("downrange_km", "h_final_km", "crossrange_km"):
-        assert high[key] == pytest.approx(dense[key], abs=1e-6), key
+    for key, tol in (("downrange_km", 1e-6), ("h_final_km", 1e-6), ("crossrange_km", 1e-5)):
+        assert high[key] == pytest.approx(dense[key], abs=tol), key
 
 
 def test_noise_needs_a_sampled_law_and_saltelli_needs_its_design_size():

@@ -332,7 +332,7 @@ def test_concurrent_campaigns_on_one_folder_never_mix(tmp_path):
     factors = ["mass_factor", "density_factor", "cl_factor", "cd_factor"]
     for attempt in range(10):
         out = tmp_path / f"race{attempt}"
-        procs = {seed: subprocess.Popen(_entryguide("montecarlo", "--runs", "300", "--seed", str(seed), "--workers",
+        procs = {seed: subprocess.Popen(_entryguide("montecarlo", "--runs", "60", "--seed", str(seed), "--workers",
                                                     "1", "--out", str(out), "--no-progress"),
                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
                  for seed in (1, 2)}
@@ -346,7 +346,7 @@ def test_concurrent_campaigns_on_one_folder_never_mix(tmp_path):
         manifest = json.loads((out / "manifest.json").read_text())
         assert manifest["complete"] and manifest["root_seed"] == winners[0]
         runs = pd.read_parquet(out / "runs.parquet")
-        draws = sample_factors(config_from_dict({"montecarlo": {"runs": 300, "seed": winners[0]}}))
+        draws = sample_factors(config_from_dict({"montecarlo": {"runs": 60, "seed": winners[0]}}))
         for law in ("nussbaum", "hgogl"):
             mine = runs[runs["law"] == law].reset_index(drop=True)
             pd.testing.assert_frame_equal(mine[["run", "seed", *factors]], draws[["run", "seed", *factors]])

@@ -85,25 +85,32 @@ def test_old_key_folders_are_pruned(tmp_path):
     assert [n for n in left if n.startswith("py3.11-numba0.0.")] == [f"py3.11-numba0.0.{i}-{i:016x}" for i in (4, 5, 6, 7)]
 
 
-FLY = ("import json\nfrom entryguide.model import Setup\nfrom entryguide.simulate import fly_entry\n"
-       "from entryguide._jit import cache_key\n"
-       "t = fly_entry(Setup(), 'hgogl').terminal\n"
-       "print(json.dumps([t['downrange_error_km'], t['altitude_error_km'], cache_key()]))\n")
+# a kernel of one file (dynamics.py) that inlines one of another (gravity, atmosphere.py): numba's own cache
+# would key it on dynamics.py alone
+PLANT = ("import json\nimport numpy as np\nfrom entryguide.core import layout as ly\n"
+         "from entryguide.core.dynamics import plant_derivatives\nfrom entryguide._jit import cache_key\n"
+         "y = np.zeros(ly.N_STATE); prm = np.zeros(ly.N_PARAM); dy = np.zeros(ly.N_STATE)\n"
+         "prm[ly.P_MU], prm[ly.P_R0] = 4.2828e13, 3.3972e6\n"
+         "y[ly.Y_R], y[ly.Y_V], y[ly.Y_GAMMA], y[ly.Y_LAT] = 3.5e6, 5000.0, -0.2, 0.1\n"
+         "plant_derivatives(y, 3.0, 0.5, 0.6, 0.8, prm, dy)\n"
+         "print(json.dumps([dy[ly.Y_V], dy[ly.Y_GAMMA], cache_key()]))\n")
 
 
 @pytest.mark.slow
 def test_editing_an_inner_kernel_file_never_flies_stale_code(tmp_path):
-    """Fly, edit gravity (atmosphere.py, not the loop's file), fly again on the same cache: equal to a fresh cache."""
+    """Run a kernel, edit gravity (atmosphere.py, not the kernel's file), run again on the same cache: equal to
+    a fresh cache.  The kernel is the plant's right-hand side, which inlines gravity from the other file (the
+    closed loop does the same through it; flying it here compiled the whole loop three times: 150 s)."""
     pkg = copy_package(tmp_path / "site")
     persistent = {"NUMBA_CACHE_DIR": str(tmp_path / "persistent")}
-    before = json.loads(run_copy(tmp_path / "site", FLY, persistent, tmp_path))
-    assert json.loads(run_copy(tmp_path / "site", FLY, persistent, tmp_path)) == before  # warm cache, same code
+    before = json.loads(run_copy(tmp_path / "site", PLANT, persistent, tmp_path))
+    assert json.loads(run_copy(tmp_path / "site", PLANT, persistent, tmp_path)) == before  # warm cache, same code
     atmosphere = pkg / "core" / "atmosphere.py"
     text = atmosphere.read_text()
     edited = text.replace("return mu / (radius * radius)", "return 1.01 * mu / (radius * radius)")
     assert edited != text
     atmosphere.write_text(edited)
-    after = json.loads(run_copy(tmp_path / "site", FLY, persistent, tmp_path))
-    fresh = json.loads(run_copy(tmp_path / "site", FLY, {"NUMBA_CACHE_DIR": str(tmp_path / "fresh")}, tmp_path))
+    after = json.loads(run_copy(tmp_path / "site", PLANT, persistent, tmp_path))
+    fresh = json.loads(run_copy(tmp_path / "site", PLANT, {"NUMBA_CACHE_DIR": str(tmp_path / "fresh")}, tmp_path))
     assert after == fresh  # bit for bit, key included
     assert after[2] != before[2] and after[:2] != before[:2]  # the edit changed the key and the flight

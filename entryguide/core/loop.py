@@ -20,7 +20,9 @@ every RK4 step integrates a smooth right-hand side and the terminal state keeps
 fourth order: the terminal speed, ground impact, the feedback activation, the
 switching functions (the demand reaching or leaving +-1, the law's own kinks, the
 actuator's rate and acceleration limits), a bank reversal, and the time events (end
-of the reference table, guidance-cycle instants).
+of the reference table, guidance-cycle instants).  Events are placed by regula falsi on
+partial RK4 steps; with a tabulated density profile (whose nodes are not located) the
+switching functions are placed on the step's cubic Hermite dense output instead.
 """
 import math
 
@@ -55,7 +57,7 @@ def guidance_cycle_s(prm):
     return prm[ly.P_LAW_CYCLE] if prm[ly.P_LAW_CYCLE] > 0.0 else prm[ly.P_GUIDANCE_CYCLE]
 
 
-@njit
+@njit(inline="always")
 def plant_truth(y, prm):
     """The plant's D and L (m/s^2), gravity (m/s^2) and true dD/dt (m/s^3) at state y."""
     r = y[ly.Y_R]
@@ -87,7 +89,8 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     diagnostics of that cycle.
     """
     drag, lift, g, drag_rate_true = plant_truth(y, prm)
-    sense(t, y, drag, lift, drag_rate_true, prm, ref, -1, meas)
+    # typed constants (np.int64) in calls: a bare literal makes numba compile a literal-specialised copy
+    sense(t, y, drag, lift, drag_rate_true, prm, ref, np.int64(-1), meas)
     meas[ly.M_ACTIVE] = active
     for i in range(ly.N_PLANT, ly.N_STATE):
         dy[i] = 0.0
@@ -193,13 +196,29 @@ def event_value(event, y, aux, prm):
 
 
 @njit
-def locate_event(event, t, y, k1, dt, f0, f1, prm, law, active, ref, tab, meas, held, y_out, k2, k3, k4, y_tmp,
-                 aux_tmp, k_tmp):
+def dense_state(y, k_start, y_end, k_end, dt, tau, y_out):
+    """The step's cubic Hermite dense output at tau in [0, dt] (from both ends' states and slopes) into y_out."""
+    s = tau / dt
+    s2 = s * s
+    h01 = 3.0 * s2 - 2.0 * s2 * s
+    h10 = s - 2.0 * s2 + s2 * s
+    h11 = s2 * s - s2
+    for i in range(y.shape[0]):
+        # y0 + h01 (y1 - y0) + dt (h10 f0 + h11 f1): a state that does not move stays exact
+        y_out[i] = y[i] + h01 * (y_end[i] - y[i]) + dt * (h10 * k_start[i] + h11 * k_end[i])
+
+
+@njit
+def locate_event(event, t, y, k1, dt, f0, f1, y_end, k_end, dense, prm, law, active, ref, tab, meas, held, y_out, k2,
+                 k3, k4, y_tmp, aux_tmp, k_tmp):
     """Length of the partial RK4 step from (t, y) to the event surface (s).
 
     f0, f1: event values at the step start and at the full-step end (opposite
-    signs).  Illinois regula falsi on the step length; on return ``y_out``
-    holds the state at the event.
+    signs).  Illinois regula falsi on the step length.  Each trial point is a
+    partial RK4 step from (t, y), or with ``dense`` the step's cubic Hermite dense
+    output through (y, k1) and (y_end, k_end) (one right-hand side per trial instead
+    of four; fourth-order states, ample to place a kink of the law).  On return
+    ``y_out`` holds the state at the event.
     """
     a, b = 0.0, dt
     fa, fb = f0, f1
@@ -210,7 +229,10 @@ def locate_event(event, t, y, k1, dt, f0, f1, prm, law, active, ref, tab, meas, 
         tau = (a * fb - b * fa) / (fb - fa)
         if not (a < tau < b):
             tau = 0.5 * (a + b)
-        rk4_step(t, y, tau, prm, law, active, ref, tab, meas, held, k1, y_out, k2, k3, k4, y_tmp, aux_tmp)
+        if dense:
+            dense_state(y, k1, y_end, k_end, dt, tau, y_out)
+        else:
+            rk4_step(t, y, tau, prm, law, active, ref, tab, meas, held, k1, y_out, k2, k3, k4, y_tmp, aux_tmp)
         closed_loop_rhs(t + tau, y_out, prm, law, active, ref, tab, meas, held, k_tmp, aux_tmp)
         fm = event_value(event, y_out, aux_tmp, prm)
         if abs(fm) <= 1e-13 * scale or (b - a) <= 1e-12 * dt:
@@ -231,9 +253,18 @@ def locate_event(event, t, y, k1, dt, f0, f1, prm, law, active, ref, tab, meas, 
 @njit
 def activate_feedback(t, y, prm, law, ref, tab, meas, held, dy, aux):
     """Switch the law's feedback on at (t, y): the law resets its states; dy and aux at the new state."""
-    closed_loop_rhs(t, y, prm, law, 1, ref, tab, meas, held, dy, aux)
+    closed_loop_rhs(t, y, prm, law, np.int64(1), ref, tab, meas, held, dy, aux)
     law_activate(law, t, y, meas, prm, tab, aux)
-    closed_loop_rhs(t, y, prm, law, 1, ref, tab, meas, held, dy, aux)
+    closed_loop_rhs(t, y, prm, law, np.int64(1), ref, tab, meas, held, dy, aux)
+
+
+@njit
+def law_stage(law, t, y, meas, prm, tab, dy, aux):
+    """The law's state derivatives at (t, y) with the measurements ``meas`` held (into dy's law block)."""
+    for i in range(ly.Y_LAW0, ly.Y_LAW0 + ly.N_LAW_STATE):
+        dy[i] = 0.0
+    law_command(law, t, y, meas, prm, tab, aux)
+    law_derivatives(law, t, y, meas, prm, tab, dy, aux)
 
 
 @njit
@@ -266,25 +297,16 @@ def sampled_update(t, y, prm, law, active, ref, tab, meas, held, cycle, step, ka
         for i in range(ly.N_STATE):
             y_tmp[i] = y[i]
         for _ in range(n_sub):
-            for i in range(first, last):
-                ka[i] = 0.0
-                kb[i] = 0.0
-                kc[i] = 0.0
-                kd[i] = 0.0
-            law_command(law, t, y, meas, prm, tab, aux_tmp)
-            law_derivatives(law, t, y, meas, prm, tab, ka, aux_tmp)
+            law_stage(law, t, y, meas, prm, tab, ka, aux_tmp)
             for i in range(first, last):
                 y_tmp[i] = y[i] + 0.5 * h * ka[i]
-            law_command(law, t, y_tmp, meas, prm, tab, aux_tmp)
-            law_derivatives(law, t, y_tmp, meas, prm, tab, kb, aux_tmp)
+            law_stage(law, t, y_tmp, meas, prm, tab, kb, aux_tmp)
             for i in range(first, last):
                 y_tmp[i] = y[i] + 0.5 * h * kb[i]
-            law_command(law, t, y_tmp, meas, prm, tab, aux_tmp)
-            law_derivatives(law, t, y_tmp, meas, prm, tab, kc, aux_tmp)
+            law_stage(law, t, y_tmp, meas, prm, tab, kc, aux_tmp)
             for i in range(first, last):
                 y_tmp[i] = y[i] + h * kc[i]
-            law_command(law, t, y_tmp, meas, prm, tab, aux_tmp)
-            law_derivatives(law, t, y_tmp, meas, prm, tab, kd, aux_tmp)
+            law_stage(law, t, y_tmp, meas, prm, tab, kd, aux_tmp)
             for i in range(first, last):
                 y[i] = y[i] + h / 6.0 * (ka[i] + 2.0 * kb[i] + 2.0 * kc[i] + kd[i])
             law_project(law, y, prm)
@@ -349,6 +371,11 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     sampled = cycle > 0.0
     lateral = prm[ly.P_LATERAL] != 0.0
     actuator = prm[ly.P_ACTUATOR] != 0.0
+    # with a tabulated density profile the plant is only C1 at its nodes, which no step cut handles, and its
+    # integration error is metres at the default step (README, "Numerics"): the law's kinks and the actuator's
+    # limits are then placed on the step's dense output (a quarter of the cost), terminal events, the
+    # activation and reversals still by partial RK4 steps
+    profiled = prm[ly.P_ATM_N] >= 2.0
     active = 0
     t = 0.0
     sat_time = 0.0
@@ -387,7 +414,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
         t_act = 0.0
         activate_feedback(t, y, prm, law, ref, tab, meas, held, k1, aux)
     if sampled:
-        measure(t, y, prm, ref, 0, meas)  # the first cycle instant
+        measure(t, y, prm, ref, np.int64(0), meas)  # the first cycle instant
         if feedback and meas[ly.M_DRAG] >= prm[ly.P_ACTIVATION_DRAG]:
             active = 1
             t_act = 0.0
@@ -451,8 +478,8 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
             v1 = event_value(ev, y_new, aux_new, prm)
             if v0 == 0.0 or (v0 > 0.0) == (v1 > 0.0):
                 continue  # no clean crossing (e.g. started on the surface)
-            tau = locate_event(ev, t, y, k1, dt, v0, v1, prm, law, active, ref, tab, meas, held, y_tmp2, k2, k3,
-                               k4, y_tmp, aux_tmp, k_tmp)
+            tau = locate_event(ev, t, y, k1, dt, v0, v1, y_new, k1_new, ev >= EVENT_SWITCH0 and profiled, prm, law,
+                               active, ref, tab, meas, held, y_tmp2, k2, k3, k4, y_tmp, aux_tmp, k_tmp)
             if event == EVENT_NONE or tau < h:
                 event, h = ev, tau
         if event != EVENT_NONE:

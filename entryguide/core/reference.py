@@ -25,7 +25,7 @@ def _centred_slope(ref, k, col, h):
     return slope
 
 
-@njit
+@njit(inline="always")
 def reference_at(t, ref, ref_dt):
     """D*, dD*/dt, d2D*/dt2 and cos(sigma_ref) at time t (s).
 
@@ -69,7 +69,7 @@ def _hermite_slope(p0, p1, m0, m1, s, h):
             + (3.0 * s2 - 2.0 * s) * h * m1) / h
 
 
-@njit
+@njit(inline="always")
 def reference_rates(t, ref, ref_dt):
     """Time derivatives of the interpolated D* and d2D*/dt2 of :func:`reference_at` at t (s).
 

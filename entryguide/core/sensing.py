@@ -45,7 +45,7 @@ def standard_normal(seed_hi, seed_lo, counter):
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
-@njit
+@njit(inline="always")
 def sense(t, y, drag, lift, drag_rate_true, prm, ref, noise_index, meas):
     """Fill ``meas`` at (t, y) from the plant's D, L (m/s^2) and true dD/dt (m/s^3).
 
@@ -83,4 +83,8 @@ def sense(t, y, drag, lift, drag_rate_true, prm, ref, noise_index, meas):
     meas[ly.M_F] = drag_accel_f(drag_s, v, gam, r, g, hs)  # Eq. (14)
     meas[ly.M_G0] = control_gain_g0(drag_s, lift_s, v, gam, g, hs)  # Eq. (14)
     meas[ly.M_DRAG_RATE_TRUE] = drag_rate_true
-    meas[ly.M_DRAG_REF_SLOPE], meas[ly.M_DRAG_JERK_REF] = reference_rates(t, ref, prm[ly.P_REF_DT])
+    slope, jerk = math.nan, math.nan  # only the chain-rule dg*/dt reads them: not computed otherwise
+    if prm[ly.P_GSTAR_RATE_ANALYTIC] != 0.0:
+        slope, jerk = reference_rates(t, ref, prm[ly.P_REF_DT])
+    meas[ly.M_DRAG_REF_SLOPE] = slope
+    meas[ly.M_DRAG_JERK_REF] = jerk

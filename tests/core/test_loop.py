@@ -313,3 +313,25 @@ def test_flight_past_the_end_of_the_reference_converges(reference):
     assert a["status"] == "ok" and a["t_final_s"] > reference.table.shape[0] * reference.dt_s
     assert abs(a["downrange_km"] - b["downrange_km"]) * 1e3 < 0.5
     assert abs(a["h_final_km"] - b["h_final_km"]) * 1e3 < 0.5
+
+
+def test_dense_output_reproduces_a_cubic_and_holds_a_still_state():
+    """The step's dense output (where a profiled run places the law's kinks) is the cubic Hermite through
+    both ends' states and slopes: exact for a cubic y(t) = c0 + c1 t + c2 t^2 + c3 t^3, and a state that
+    does not move (a bank sign) stays bit-exact."""
+    from entryguide.core.loop import dense_state
+
+    c = np.array([[1.0, -2.0, 0.5, 3.0], [7e6, 120.0, -4.0, 0.25], [-1.0, 0.0, 0.0, 0.0]])  # rows: c0..c3
+
+    def cubic(t):
+        return c[:, 0] + c[:, 1] * t + c[:, 2] * t ** 2 + c[:, 3] * t ** 3
+
+    def slope(t):
+        return c[:, 1] + 2.0 * c[:, 2] * t + 3.0 * c[:, 3] * t ** 2
+
+    t0, dt = 0.3, 0.2
+    out = np.empty(3)
+    for tau in (0.0, 0.013, 0.1, 0.1777, 0.2):
+        dense_state(cubic(t0), slope(t0), cubic(t0 + dt), slope(t0 + dt), dt, tau, out)
+        np.testing.assert_allclose(out[:2], cubic(t0 + tau)[:2], rtol=1e-14, atol=1e-12)
+        assert out[2] == -1.0
