@@ -57,8 +57,8 @@ def record_every(setup: Setup, record_step_s: float) -> int:
 
 
 def record_capacity(setup: Setup, every: int) -> int:
-    """Rows a trajectory buffer needs to hold a flight up to the time limit."""
-    return int(setup.targets.time_limit_s / setup.numerics.step_s) // every + 4
+    """Rows a trajectory buffer needs to hold a flight up to the time limit (and a row at each recorded reversal)."""
+    return int(setup.targets.time_limit_s / setup.numerics.step_s) // every + 4 + ly.MAX_REVERSALS
 
 
 def _unit(lat: float, lon: float) -> np.ndarray:

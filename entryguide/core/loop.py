@@ -341,7 +341,8 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     ref : (n, N_REF) reference table on the grid P_REF_DT
     tab : the law's own table (2-D; (1, 1) when it has none)
     dt : RK4 step, s
-    record_every : record every this many full steps (0: record nothing)
+    record_every : record every this many full steps (0: record nothing); plus a row at each of the first
+        MAX_REVERSALS bank reversals
     traj : (m, N_RECORD) record buffer (may have 0 rows when record_every == 0)
     out : (N_OUT,) results, written in place (status code, never an exception)
 
@@ -546,11 +547,16 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
                 _sides(aux, sides)
         if reversal:
             y[ly.Y_BANK_SIGN] = -y[ly.Y_BANK_SIGN]
-            if n_rev < ly.MAX_REVERSALS:
-                out[ly.O_REVERSAL_T0 + n_rev] = t
-            n_rev += 1
             closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, k1, aux)
             _sides(aux, sides)
+            if n_rev < ly.MAX_REVERSALS:
+                out[ly.O_REVERSAL_T0 + n_rev] = t
+                if record_every > 0 and n_rec < traj.shape[0] - 1:  # a row at the reversal, with the new sign
+                    _record(traj, n_rec, t, y, active, aux)
+                    n_rec += 1
+                    if full_steps % record_every == 0:
+                        last_recorded = full_steps  # it is also the row due at this instant
+            n_rev += 1
         if y[ly.Y_R] - prm[ly.P_R0] > h_interface:
             status = ly.STATUS_SKIP_OUT
             break

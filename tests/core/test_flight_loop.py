@@ -133,8 +133,9 @@ def test_reversals_bring_the_crossrange_in(law, reference):
     traj = lat.trajectory
     flips = np.flatnonzero(np.diff(traj["bank_sign"].to_numpy()) != 0)
     assert len(flips) == t["reversals"]  # every reversal changes the recorded sign
+    assert (np.diff(traj["t_s"].to_numpy()) > 0.0).all()  # the reversal rows repeat no instant
     for i, rt in zip(flips, t["reversal_times_s"]):
-        assert traj["t_s"].iloc[i] <= rt <= traj["t_s"].iloc[i + 1]
+        assert traj["t_s"].iloc[i] < rt == traj["t_s"].iloc[i + 1]  # a row at each reversal, with the new sign
         before = traj.iloc[i]
         # the reversal happened where the target left the corridor on the side the bank turned away from
         margin = before["lateral_deadband_deg"] - before["bank_sign"] * before["lateral_angle_deg"]
