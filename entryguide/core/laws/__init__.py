@@ -5,7 +5,9 @@ for what a module provides).  A law's index is its position here; the Python
 registry :mod:`entryguide.laws` names the laws for the config, the CLI and the
 report.  The dispatchers below select the law's kernel by iterating over the
 registry (``literal_unroll``), so the loop holds no branch on any law and every call
-is a direct call that numba can inline.
+is a direct call.  The two the right-hand side makes at every stage (``law_command``,
+``law_derivatives``) are inlined into it (measured 11 % less per run for both paper laws,
+side by side on one core, at the same cold compile time).
 """
 import math
 
@@ -45,7 +47,7 @@ _CYCLE = tuple(getattr(m, "cycle", _ode_cycle) for m in LAWS)
 _PROJECT = tuple(getattr(m, "project", _no_projection) for m in LAWS)
 
 
-@njit
+@njit(inline="always")
 def law_command(law, t, y, meas, prm, tab, aux):
     """The cos(sigma) demand of law number ``law`` (before saturation), -."""
     demand = math.nan
@@ -57,7 +59,7 @@ def law_command(law, t, y, meas, prm, tab, aux):
     return demand
 
 
-@njit
+@njit(inline="always")
 def law_derivatives(law, t, y, meas, prm, tab, dy, aux):
     """The derivatives of law ``law``'s states into ``dy``."""
     i = 0
