@@ -39,6 +39,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurement")
     ap.add_argument("--only-atmosphere", action="store_true", help="only the atmosphere models' costs")
+    ap.add_argument("--atmosphere-laws", nargs="+", default=["nussbaum", "hgogl"],
+                    help="the laws whose atmosphere costs are measured")
     args = ap.parse_args()
 
     from entryguide.campaign import campaign_inputs, plan_with
@@ -66,7 +68,7 @@ def main() -> None:
         "profiles (example)": {**base, "atmosphere": {"perturbation": {
             "model": "profiles", "file": str(ROOT / "configs" / "profiles-example.csv")}}},
     }
-    for law in ("nussbaum", "hgogl"):
+    for law in args.atmosphere_laws:
         # the passes alternate between the models (best of 4 x --repeat each): on a shared machine whose
         # speed drifts by tens of % within a minute, only passes taken side by side give a fair ratio
         prepared = {}
