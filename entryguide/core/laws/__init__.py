@@ -7,7 +7,8 @@ report.  The dispatchers below select the law's kernel by iterating over the
 registry (``literal_unroll``), so the loop holds no branch on any law and every call
 is a direct call.  The two the right-hand side makes at every stage (``law_command``,
 ``law_derivatives``) are inlined into it (measured 11 % less per run for both paper laws,
-side by side on one core, at the same cold compile time).
+in alternating bursts on one core; the cold compile, 50-64 s against 49-54 s before the
+inlining of the right-hand side, is not separable from the machine's drift).
 """
 import math
 
