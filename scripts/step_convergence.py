@@ -8,7 +8,7 @@ atmosphere, sensors and loop): the median and largest terminal downrange and cro
 differences of each step from a 0.0125 s step.
 
 Usage:  python scripts/step_convergence.py [--runs 1000]
-        python scripts/step_convergence.py --config configs/gm.toml --runs 40
+        python scripts/step_convergence.py --config configs/gauss-markov.toml --runs 40
 """
 from __future__ import annotations
 
