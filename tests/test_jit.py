@@ -85,21 +85,21 @@ def test_old_key_folders_are_pruned(tmp_path):
     assert [n for n in left if n.startswith("py3.11-numba0.0.")] == [f"py3.11-numba0.0.{i}-{i:016x}" for i in (4, 5, 6, 7)]
 
 
-# a kernel of one file (dynamics.py) that inlines one of another (gravity, atmosphere.py): numba's own cache
+# a kernel of one file (dynamics.py) that inlines one of another (density, atmosphere.py): numba's own cache
 # would key it on dynamics.py alone
 PLANT = ("import json\nimport numpy as np\nfrom entryguide.core import layout as ly\n"
-         "from entryguide.core.dynamics import plant_derivatives\nfrom entryguide._jit import cache_key\n"
-         "y = np.zeros(ly.N_STATE); prm = np.zeros(ly.N_PARAM); dy = np.zeros(ly.N_STATE)\n"
-         "prm[ly.P_MU], prm[ly.P_R0] = 4.2828e13, 3.3972e6\n"
-         "y[ly.Y_R], y[ly.Y_V], y[ly.Y_GAMMA], y[ly.Y_LAT] = 3.5e6, 5000.0, -0.2, 0.1\n"
-         "plant_derivatives(y, 3.0, 0.5, 0.6, 0.8, prm, dy)\n"
-         "print(json.dumps([dy[ly.Y_V], dy[ly.Y_GAMMA], cache_key()]))\n")
+         "from entryguide.core.dynamics import aero_accelerations\nfrom entryguide._jit import cache_key\n"
+         "prm = np.ones(ly.N_PARAM); prm[ly.P_ATM_N] = 0.0\n"
+         "prm[ly.P_RHO0], prm[ly.P_HS], prm[ly.P_R0], prm[ly.P_BALLISTIC], prm[ly.P_LOD] = 0.0158, 9354.5, 3.3972e6, "
+         "115.0, 0.18\n"
+         "drag, lift, _ = aero_accelerations(3.3972e6 + 30e3, 5000.0, prm)\n"
+         "print(json.dumps([drag, lift, cache_key()]))\n")
 
 
 @pytest.mark.slow
 def test_editing_an_inner_kernel_file_never_flies_stale_code(tmp_path):
-    """Run a kernel, edit gravity (atmosphere.py, not the kernel's file), run again on the same cache: equal to
-    a fresh cache.  The kernel is the plant's right-hand side, which inlines gravity from the other file (the
+    """Run a kernel, edit density (atmosphere.py, not the kernel's file), run again on the same cache: equal to
+    a fresh cache.  The kernel is the plant's aerodynamics, which inlines density from the other file (the
     closed loop does the same through it; flying it here compiled the whole loop three times: 150 s)."""
     pkg = copy_package(tmp_path / "site")
     persistent = {"NUMBA_CACHE_DIR": str(tmp_path / "persistent")}
@@ -107,7 +107,7 @@ def test_editing_an_inner_kernel_file_never_flies_stale_code(tmp_path):
     assert json.loads(run_copy(tmp_path / "site", PLANT, persistent, tmp_path)) == before  # warm cache, same code
     atmosphere = pkg / "core" / "atmosphere.py"
     text = atmosphere.read_text()
-    edited = text.replace("return mu / (radius * radius)", "return 1.01 * mu / (radius * radius)")
+    edited = text.replace("return density_factor * rho0 *", "return 1.01 * density_factor * rho0 *")
     assert edited != text
     atmosphere.write_text(edited)
     after = json.loads(run_copy(tmp_path / "site", PLANT, persistent, tmp_path))

@@ -16,20 +16,32 @@ from entryguide._jit import njit
 @njit
 def drag_rate_p(drag, speed, gamma, gravity_acc, scale_height):
     """p(D, t): the model drag rate (Eq. 13 with C = 0), m/s^3."""
-    sg = math.sin(gamma)
+    return drag_rate_p_trig(drag, speed, math.sin(gamma), gravity_acc, scale_height)
+
+
+@njit
+def drag_rate_p_trig(drag, speed, sin_gamma, gravity_acc, scale_height):
+    """:func:`drag_rate_p` from sin(gamma) (the closed loop computes the trigonometry once), m/s^3."""
+    sg = sin_gamma
     return (-speed * sg / scale_height - 2.0 * drag / speed - 2.0 * gravity_acc * sg / speed) * drag
 
 
 @njit
 def drag_accel_f(drag, speed, gamma, radius, gravity_acc, scale_height):
     """f(D, t): the control-free part of d2D/dt2 (Eq. 14 with C = dC/dt = 0), m/s^4."""
-    sg = math.sin(gamma)
-    cg = math.cos(gamma)
+    return drag_accel_f_trig(drag, speed, math.sin(gamma), math.cos(gamma), radius, gravity_acc, scale_height)
+
+
+@njit
+def drag_accel_f_trig(drag, speed, sin_gamma, cos_gamma, radius, gravity_acc, scale_height):
+    """:func:`drag_accel_f` from sin(gamma) and cos(gamma), m/s^4."""
+    sg = sin_gamma
+    cg = cos_gamma
     v = speed
     d = drag
     g = gravity_acc
     hs = scale_height
-    first = (-v * sg / hs - 4.0 * d / v - 2.0 * g * sg / v) * drag_rate_p(d, v, gamma, g, hs)
+    first = (-v * sg / hs - 4.0 * d / v - 2.0 * g * sg / v) * drag_rate_p_trig(d, v, sg, g, hs)
     second = d * (
         (d * sg + g) / hs
         + (4.0 * g * sg * sg - 2.0 * g * cg * cg) / radius
@@ -42,7 +54,13 @@ def drag_accel_f(drag, speed, gamma, radius, gravity_acc, scale_height):
 @njit
 def control_gain_g0(drag, lift, speed, gamma, gravity_acc, scale_height):
     """g0(D, t) = -(v/hs + 2g/v) L D cos(gamma) / v, the gain of cos(sigma) in d2D/dt2, m/s^4."""
-    return -(speed / scale_height + 2.0 * gravity_acc / speed) * lift * drag * math.cos(gamma) / speed
+    return control_gain_g0_trig(drag, lift, speed, math.cos(gamma), gravity_acc, scale_height)
+
+
+@njit
+def control_gain_g0_trig(drag, lift, speed, cos_gamma, gravity_acc, scale_height):
+    """:func:`control_gain_g0` from cos(gamma), m/s^4."""
+    return -(speed / scale_height + 2.0 * gravity_acc / speed) * lift * drag * cos_gamma / speed
 
 
 @njit

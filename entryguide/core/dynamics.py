@@ -3,7 +3,7 @@ import math
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.atmosphere import density, gravity, profile_ratio
+from entryguide.core.atmosphere import density, profile_ratio
 
 
 @njit
@@ -26,7 +26,9 @@ def aero_accelerations(radius, speed, prm):
     """
     altitude = radius - prm[ly.P_R0]
     scale_height = prm[ly.P_HS] * prm[ly.P_HS_FACTOR]
-    q, dq = profile_ratio(altitude, prm)
+    q, dq = 1.0, 0.0
+    if prm[ly.P_ATM_N] >= 2.0:  # a density-ratio profile (no call without one)
+        q, dq = profile_ratio(altitude, prm)
     rho = density(altitude, prm[ly.P_RHO0], scale_height, prm[ly.P_DENSITY_FACTOR]) * q
     drag = 0.5 * rho * speed * speed / prm[ly.P_BALLISTIC] * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR]
     lift = drag * prm[ly.P_LOD] * prm[ly.P_CL_FACTOR] / prm[ly.P_CD_FACTOR]
@@ -48,19 +50,19 @@ def longitudinal_derivatives(r, v, cg, sg, drag, lift, cos_bank, g, r0):
 
 
 @njit
-def plant_derivatives(y, drag, lift, cos_bank, sin_bank, prm, dy):
+def plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, prm, dy):
     """Eq. (4) plus the downrange rate ds/dt = v r0 cos(gamma)/r (Eq. 5, counted positive).
 
-    Writes the N_PLANT derivatives into ``dy``; ``y`` in SI units and radians.
+    Writes the N_PLANT derivatives into ``dy``; ``y`` in SI units and radians; ``drag``,
+    ``lift``, ``g`` (Eq. 8) in m/s^2 and ``sin_gam``, ``cos_gam`` of y's flight-path angle,
+    as :func:`entryguide.core.loop.plant_truth` gives them.
     """
     r = y[ly.Y_R]
     lat = y[ly.Y_LAT]
     v = y[ly.Y_V]
-    gam = y[ly.Y_GAMMA]
     chi = y[ly.Y_HEADING]
-    g = gravity(r, prm[ly.P_MU])
-    cg = math.cos(gam)
-    sg = math.sin(gam)
+    cg = cos_gam
+    sg = sin_gam
     sc = math.sin(chi)
     dr, dv, dgam, ds = longitudinal_derivatives(r, v, cg, sg, drag, lift, cos_bank, g, prm[ly.P_R0])
     dy[ly.Y_R] = dr

@@ -81,7 +81,7 @@ def nussbaum_law(u, nuss_x, gstar, gstar_rate, g0, drag, dgstar_dx1, tau, gamma_
     1/2 g~^2 (dg*/dx1 D)^2); the paper prints 1/2 ||g~ dg*/dx1 D||^2, one power too many.
     """
     g_u = smooth_input(u)
-    slope = smooth_input_slope(u)
+    slope = 1.0 - g_u * g_u  # smooth_input_slope(u) without a second tanh
     g_err = g_u - gstar  # g~ = g - g*
     damping = 0.5 * (dgstar_dx1 * drag) ** 2
     if damping > damping_cap:

@@ -32,7 +32,7 @@ from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.actuator import bank_derivatives, clip, switching_functions
 from entryguide.core.atmosphere import gravity
-from entryguide.core.drag import drag_rate_p
+from entryguide.core.drag import drag_rate_p_trig
 from entryguide.core.dynamics import aero_accelerations, plant_derivatives
 from entryguide.core.lateral import initial_sign, reversal_margin
 from entryguide.core.laws import law_activate, law_command, law_cycle, law_derivatives, law_project
@@ -59,24 +59,30 @@ def guidance_cycle_s(prm):
 
 @njit(inline="always")
 def plant_truth(y, prm):
-    """The plant's D and L (m/s^2), gravity (m/s^2) and true dD/dt (m/s^3) at state y."""
+    """The plant's D and L (m/s^2), gravity (m/s^2), true dD/dt (m/s^3), sin and cos of gamma at state y.
+
+    Gravity and the sine and cosine of the flight-path angle are computed here once for
+    the whole right-hand side (sensing and the plant's derivatives take them).
+    """
     r = y[ly.Y_R]
     v = y[ly.Y_V]
     gam = y[ly.Y_GAMMA]
+    sin_gam = math.sin(gam)
+    cos_gam = math.cos(gam)
     drag, lift, dlnq_dh = aero_accelerations(r, v, prm)
     g = gravity(r, prm[ly.P_MU])
     # the plant's true dD/dt: Eq. (13) with its own scale height, plus the profile's slope
-    drag_rate_true = drag_rate_p(drag, v, gam, g, prm[ly.P_HS] * prm[ly.P_HS_FACTOR])
+    drag_rate_true = drag_rate_p_trig(drag, v, sin_gam, g, prm[ly.P_HS] * prm[ly.P_HS_FACTOR])
     if dlnq_dh != 0.0:
-        drag_rate_true += drag * dlnq_dh * v * math.sin(gam)
-    return drag, lift, g, drag_rate_true
+        drag_rate_true += drag * dlnq_dh * v * sin_gam
+    return drag, lift, g, drag_rate_true, sin_gam, cos_gam
 
 
 @njit
 def measure(t, y, prm, ref, noise_index, meas):
     """What the guidance measures at (t, y), with the accelerometer noise of cycle ``noise_index`` (-1: none)."""
-    drag, lift, _, drag_rate_true = plant_truth(y, prm)
-    sense(t, y, drag, lift, drag_rate_true, prm, ref, noise_index, meas)
+    drag, lift, g, drag_rate_true, sin_gam, cos_gam = plant_truth(y, prm)
+    sense(t, y, drag, lift, g, drag_rate_true, sin_gam, cos_gam, prm, ref, noise_index, meas)
 
 
 @njit
@@ -88,9 +94,9 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     the demand is the one held since the last cycle and ``held`` carries the law's
     diagnostics of that cycle.
     """
-    drag, lift, g, drag_rate_true = plant_truth(y, prm)
+    drag, lift, g, drag_rate_true, sin_gam, cos_gam = plant_truth(y, prm)
     # typed constants (np.int64) in calls: a bare literal makes numba compile a literal-specialised copy
-    sense(t, y, drag, lift, drag_rate_true, prm, ref, np.int64(-1), meas)
+    sense(t, y, drag, lift, g, drag_rate_true, sin_gam, cos_gam, prm, ref, np.int64(-1), meas)
     meas[ly.M_ACTIVE] = active
     for i in range(ly.N_PLANT, ly.N_STATE):
         dy[i] = 0.0
@@ -138,7 +144,7 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     meas[ly.M_COS_APPLIED] = cos_bank
     if not sampled:
         law_derivatives(law, t, y, meas, prm, tab, dy, aux)
-    plant_derivatives(y, drag, lift, cos_bank, sin_bank, prm, dy)
+    plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, prm, dy)
     if prm[ly.P_LATERAL] != 0.0 and not sampled:
         aux[ly.A_LAT_MARGIN] = reversal_margin(meas, sign, prm, aux)
     else:

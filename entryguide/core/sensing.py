@@ -15,7 +15,7 @@ import numpy as np
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.atmosphere import gravity
-from entryguide.core.drag import control_gain_g0, drag_accel_f
+from entryguide.core.drag import control_gain_g0_trig, drag_accel_f_trig
 from entryguide.core.reference import reference_at, reference_rates
 
 GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -46,15 +46,24 @@ def standard_normal(seed_hi, seed_lo, counter):
 
 
 @njit(inline="always")
-def sense(t, y, drag, lift, drag_rate_true, prm, ref, noise_index, meas):
-    """Fill ``meas`` at (t, y) from the plant's D, L (m/s^2) and true dD/dt (m/s^3).
+def sense(t, y, drag, lift, g_true, drag_rate_true, sin_gam, cos_gam, prm, ref, noise_index, meas):
+    """Fill ``meas`` at (t, y) from the plant's truth there (:func:`entryguide.core.loop.plant_truth`).
 
-    ``noise_index``: the guidance-cycle instant whose accelerometer noise applies (-1: none).
+    drag, lift, g_true: D, L and gravity, m/s^2; drag_rate_true: dD/dt, m/s^3; sin_gam,
+    cos_gam: of y's flight-path angle.  ``noise_index``: the guidance-cycle instant whose
+    accelerometer noise applies (-1: none).
     """
-    r = y[ly.Y_R] + prm[ly.P_NAV_DR]
+    nav_dr = prm[ly.P_NAV_DR]
+    nav_dgamma = prm[ly.P_NAV_DGAMMA]
+    r = y[ly.Y_R] + nav_dr
     v = y[ly.Y_V] + prm[ly.P_NAV_DV]
-    gam = y[ly.Y_GAMMA] + prm[ly.P_NAV_DGAMMA]
-    g = gravity(r, prm[ly.P_MU])
+    gam = y[ly.Y_GAMMA] + nav_dgamma
+    g = g_true  # exact navigation in r and gamma: the plant's gravity and trigonometry
+    sin_nav, cos_nav = sin_gam, cos_gam
+    if nav_dr != 0.0:
+        g = gravity(r, prm[ly.P_MU])
+    if nav_dgamma != 0.0:
+        sin_nav, cos_nav = math.sin(gam), math.cos(gam)
     hs = prm[ly.P_HS]  # the guidance's model scale height, not the plant's
     drag_s = (1.0 + prm[ly.P_ACC_SCALE_D]) * drag + prm[ly.P_ACC_BIAS_D]
     lift_s = (1.0 + prm[ly.P_ACC_SCALE_L]) * lift + prm[ly.P_ACC_BIAS_L]
@@ -80,8 +89,8 @@ def sense(t, y, drag, lift, drag_rate_true, prm, ref, noise_index, meas):
     meas[ly.M_DRAG_ACCEL_REF] = drag_accel_ref
     meas[ly.M_COS_REF] = cos_ref
     meas[ly.M_X1] = drag_s - drag_ref
-    meas[ly.M_F] = drag_accel_f(drag_s, v, gam, r, g, hs)  # Eq. (14)
-    meas[ly.M_G0] = control_gain_g0(drag_s, lift_s, v, gam, g, hs)  # Eq. (14)
+    meas[ly.M_F] = drag_accel_f_trig(drag_s, v, sin_nav, cos_nav, r, g, hs)  # Eq. (14)
+    meas[ly.M_G0] = control_gain_g0_trig(drag_s, lift_s, v, cos_nav, g, hs)  # Eq. (14)
     meas[ly.M_DRAG_RATE_TRUE] = drag_rate_true
     slope, jerk = math.nan, math.nan  # only the chain-rule dg*/dt reads them: not computed otherwise
     if prm[ly.P_GSTAR_RATE_ANALYTIC] != 0.0:

@@ -41,10 +41,18 @@ def test_scale_height_factor_changes_the_plant_only():
     meas = np.zeros(ly.N_MEAS)
     y = initial_state(SETUP)
     y[ly.Y_R], y[ly.Y_V], y[ly.Y_GAMMA] = R0 + h, v, -0.1
-    sense(10.0, y, 10.0, 1.8, 0.0, _prm(P_HS_FACTOR=1.1), np.zeros((2, ly.N_REF)), -1, meas)
+    trig, ref = (math.sin(-0.1), math.cos(-0.1)), np.zeros((2, ly.N_REF))
+    g = 4.2828e13 / (R0 + h) ** 2
+    sense(10.0, y, 10.0, 1.8, g, 0.0, *trig, _prm(P_HS_FACTOR=1.1), ref, -1, meas)
     sense_nom = np.zeros(ly.N_MEAS)
-    sense(10.0, y, 10.0, 1.8, 0.0, _prm(), np.zeros((2, ly.N_REF)), -1, sense_nom)
+    sense(10.0, y, 10.0, 1.8, g, 0.0, *trig, _prm(), ref, -1, sense_nom)
     assert meas[ly.M_F] == sense_nom[ly.M_F]  # the guidance's model keeps the nominal hs
+    # without navigation errors, f and g0 (Eq. 14) of the true gamma and the plant's gravity
+    from entryguide.core.drag import control_gain_g0, drag_accel_f
+
+    assert meas[ly.M_G] == g
+    assert meas[ly.M_F] == drag_accel_f(10.0, v, -0.1, R0 + h, g, hs)
+    assert meas[ly.M_G0] == control_gain_g0(10.0, 1.8, v, -0.1, g, hs)
 
 
 def test_profile_hits_its_nodes_is_c1_and_its_slope_is_the_derivative():
@@ -104,9 +112,10 @@ def test_accelerometer_and_navigation_errors_reach_what_the_guidance_sees():
     y[ly.Y_R], y[ly.Y_V], y[ly.Y_GAMMA] = R0 + 30e3, 3000.0, -0.2
     prm = _prm(P_ACC_SCALE_D=0.02, P_ACC_BIAS_D=0.05, P_ACC_SCALE_L=-0.03, P_ACC_BIAS_L=0.01,
                P_NAV_DR=100.0, P_NAV_DV=2.0, P_NAV_DGAMMA=0.001)
-    drag, lift, _, rate = plant_truth(y, prm)
+    drag, lift, g_true, rate, sin_gam, cos_gam = plant_truth(y, prm)
+    assert (sin_gam, cos_gam) == (math.sin(-0.2), math.cos(-0.2))  # of the true gamma
     meas = np.zeros(ly.N_MEAS)
-    sense(50.0, y, drag, lift, rate, prm, np.zeros((2, ly.N_REF)), -1, meas)
+    sense(50.0, y, drag, lift, g_true, rate, sin_gam, cos_gam, prm, np.zeros((2, ly.N_REF)), -1, meas)
     assert meas[ly.M_DRAG] == pytest.approx(1.02 * drag + 0.05, rel=1e-15)
     assert meas[ly.M_LIFT] == pytest.approx(0.97 * lift + 0.01, rel=1e-15)
     assert meas[ly.M_R] == y[ly.Y_R] + 100.0 and meas[ly.M_V] == 3002.0 and meas[ly.M_GAMMA] == -0.2 + 0.001
@@ -132,7 +141,8 @@ def test_accelerometer_noise_is_white_gaussian_and_fixed_by_seed_and_cycle():
     y = initial_state(SETUP)
     prm = _prm(P_ACC_NOISE_D=0.5, P_NOISE_SEED_HI=1.0, P_NOISE_SEED_LO=2.0)
     quiet, noisy = np.zeros(ly.N_MEAS), np.zeros(ly.N_MEAS)
-    sense(0.0, y, 3.0, 0.5, 0.0, prm, np.zeros((2, ly.N_REF)), -1, quiet)
-    sense(0.0, y, 3.0, 0.5, 0.0, prm, np.zeros((2, ly.N_REF)), 4, noisy)
+    trig, ref = (math.sin(y[ly.Y_GAMMA]), math.cos(y[ly.Y_GAMMA])), np.zeros((2, ly.N_REF))
+    sense(0.0, y, 3.0, 0.5, 3.7, 0.0, *trig, prm, ref, -1, quiet)
+    sense(0.0, y, 3.0, 0.5, 3.7, 0.0, *trig, prm, ref, 4, noisy)
     assert quiet[ly.M_DRAG] == 3.0
     assert noisy[ly.M_DRAG] == pytest.approx(3.0 + 0.5 * standard_normal(1.0, 2.0, 8), rel=1e-15)
