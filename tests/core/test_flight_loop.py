@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 from entryguide.config import load_config
 from entryguide.core.actuator import bank_derivatives
 from entryguide.core.lateral import deadband, lateral_angle
+from entryguide.laws import REGISTRY, USER_LAWS
 from entryguide.model import Actuator, Factors, Guidance, Lateral, Numerics, Setup, parameter_vector
 from entryguide.simulate import fly_entry
 
@@ -18,10 +19,17 @@ DISPERSED = Factors(1.03, 0.85, 0.8, 1.2)
 
 # ------------------------------------------------------------ guidance cycle --
 
-@pytest.mark.parametrize("law", ["nussbaum", "hgogl"])
+# every law that runs at the loop's cycle (FNPEG has its own, tests/core/laws/test_fnpeg.py); the paper's two
+# also in the pure-Python run, the others only compiled (14 s each without the JIT)
+ODE_LAWS = [name if name in ("nussbaum", "hgogl") else pytest.param(name, marks=pytest.mark.slow)
+            for name in USER_LAWS if REGISTRY[name].module.CYCLE_PARAMETER is None]
+
+
+@pytest.mark.parametrize("law", ODE_LAWS)
 def test_sampled_law_converges_to_the_continuous_law_as_the_cycle_shrinks(law, reference):
     """Zero-order hold of the demand: the terminal error against the continuous law shrinks
-    about linearly with the cycle (first order), and at 0.05 s it is a few metres."""
+    about linearly with the cycle (first order), and at 0.05 s it is some metres (measured
+    5-23 m over the laws; ratios per halving 1.8-2.5)."""
     base = Setup(numerics=Numerics(step_s=0.05, record_step_s=0.4))
     cont = fly_entry(base, law, DISPERSED, reference=reference).terminal
     gaps = []
@@ -31,7 +39,7 @@ def test_sampled_law_converges_to_the_continuous_law_as_the_cycle_shrinks(law, r
         gaps.append(abs(t["downrange_km"] - cont["downrange_km"]))
     ratios = [a / b for a, b in zip(gaps[:-1], gaps[1:])]
     assert all(1.4 < r < 3.0 for r in ratios), (gaps, ratios)  # first order: about 2 per halving
-    assert gaps[-1] < 0.03  # km (measured 0.022 km at a 0.05 s cycle)
+    assert gaps[-1] < 0.03  # km (measured 0.005-0.023 km at a 0.05 s cycle)
 
 
 def test_sampled_command_is_held_between_cycles(reference):
