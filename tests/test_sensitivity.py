@@ -78,3 +78,11 @@ def test_sensitivity_command_on_a_saltelli_campaign_ranks_cd_first_for_downrange
     dr = table[table["output"] == "downrange"].sort_values("total", ascending=False)
     assert dr["input"].iloc[0] == "cd"  # C_D drives the downrange miss on Table 2
     assert "Sobol indices" in (tmp_path / "s" / "sensitivity.md").read_text()
+    # the report of a Saltelli campaign ranks by the same Sobol indices
+    r = runner.invoke(app, ["report", str(tmp_path / "s"), "--fly-nominal"])
+    assert r.exit_code == 0, r.output
+    md = (tmp_path / "s" / "report.md").read_text()
+    assert "First-order and total Sobol indices" in md
+    row = next(line for line in md.splitlines() if "| downrange |" in line and "| Sobol |" in line)
+    top = dr.iloc[0]
+    assert row.split("|")[4].strip().startswith(f"cd S1 {top['first_order']:.2f}, ST {top['total']:.2f}")
