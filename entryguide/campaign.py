@@ -5,6 +5,7 @@ Layout of a campaign folder::
     campaign.json                  the plan (resolved config, laws, runs, seed); written first
     parts/<law>/runs-AAAAAAA-BBBBBBB.parquet   one atomically written part per chunk
     parts/_bounds/runs-...parquet  the per-draw bounds (two open-loop flights per draw), shared by every law
+                                   (none with [montecarlo] bounds = false)
     trajectories/law=<law>/runs-...parquet     with --save-trajectories (hive-partitioned dataset)
     runs.parquet, summary.csv, summary.md      assembled when every part exists
     manifest.json                  written last: its presence with "complete": true marks a finished campaign
@@ -323,8 +324,8 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     setup, reference, draws, factors = campaign_inputs(config)
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
 
-    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks()
-            if not (resume and _part_is_valid(part_path(folder, bd.BOUNDS_PART, a, b), plan, bd.BOUNDS_PART, a, b))]
+    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks() if config.montecarlo.bounds
+            and not (resume and _part_is_valid(part_path(folder, bd.BOUNDS_PART, a, b), plan, bd.BOUNDS_PART, a, b))]
     for law in plan.laws:
         for start, stop in plan.chunks():
             ok = resume and _part_is_valid(part_path(folder, law, start, stop), plan, law, start, stop)
@@ -410,10 +411,12 @@ def _assemble(plan: Plan, folder: Path, setup: Setup, reference: Reference, wher
         """The law's part of runs [start, stop) with its draws' bounds (checked: those runs, that law)."""
         path = part_path(folder, law, start, stop)
         table = read_campaign_file(path, hint, arrow=True)
-        bounds = read_campaign_file(part_path(folder, bd.BOUNDS_PART, start, stop), hint, arrow=True)
         if not (np.array_equal(table.column("run").to_numpy(), np.arange(start, stop))
                 and set(table.column("law").unique().to_pylist()) == {law}):
             raise CampaignError(f"{path} does not hold runs {start}-{stop - 1} of {law}; {hint}")
+        if not plan.config.montecarlo.bounds:
+            return table
+        bounds = read_campaign_file(part_path(folder, bd.BOUNDS_PART, start, stop), hint, arrow=True)
         try:
             return bd.join_bounds(table, bounds)
         except (KeyError, ValueError, pa.ArrowException):

@@ -315,6 +315,8 @@ class MonteCarlo:
     observer_gain_eps: float = spec(0.425, 0.0, 1e4, "s", lo_open=True, doc="observer epsilon in campaigns")
     chunk_size: int = spec(50, 1, 100_000, "runs", doc="runs per worker task")
     trajectory_step_s: float = spec(1.0, 0.0, 100.0, "s", lo_open=True, doc="spacing of saved trajectories")
+    bounds: bool = spec(True, doc="fly each draw's lift-up and lift-down bounds (two open-loop flights per draw, "
+                                  "shared by the laws): the per-run floor of the miss; false skips them")
 
 
 def _law_parameters():

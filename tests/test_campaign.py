@@ -19,7 +19,7 @@ from entryguide.campaign import (
     run_campaign,
     sample_factors,
 )
-from entryguide.config import config_from_dict
+from entryguide.config import config_from_dict, load_config
 from entryguide.io import read_parquet
 from entryguide.model import Dispersion, MonteCarlo
 from oracles import statistics
@@ -256,3 +256,25 @@ def test_saved_trajectories_are_a_partitioned_dataset(tmp_path):
     row = res.runs[(res.runs["law"] == "hgogl") & (res.runs["run"] == 7)].iloc[0]
     assert one["downrange_km"].iloc[-1] == pytest.approx(row["downrange_km"], abs=1e-9)  # ends at the located V_f
     assert set(dataset.to_table(columns=["law"]).column("law").to_pylist()) == {"nussbaum", "hgogl"}
+
+
+def test_a_campaign_without_bounds_flies_none_and_the_same_law_runs(tmp_path):
+    """[montecarlo] bounds = false: no bound flights, no bound columns, the laws' runs unchanged; the report says so."""
+    import entryguide
+    from entryguide.bounds import has_bounds
+
+    text = '[montecarlo]\nruns = 12\nchunk_size = 6\nlaws = ["nussbaum"]\n'
+    (tmp_path / "with.toml").write_text(text)
+    (tmp_path / "without.toml").write_text(text + "bounds = false\n")
+    with_bounds = run_campaign(plan_with(load_config(tmp_path / "with.toml")), tmp_path / "a", workers=1,
+                               progress=False)
+    without = run_campaign(plan_with(load_config(tmp_path / "without.toml")), tmp_path / "b", workers=1,
+                           progress=False)
+    assert (tmp_path / "a" / "parts" / "_bounds").is_dir() and not (tmp_path / "b" / "parts" / "_bounds").exists()
+    assert has_bounds(with_bounds.runs) and not has_bounds(without.runs)
+    assert not any("bound" in c or "excess" in c or "residual" in c for c in without.runs.columns)
+    pd.testing.assert_frame_equal(with_bounds.runs[list(without.runs.columns)], without.runs)
+    assert "downrange_excess_km" in set(with_bounds.summary["quantity"])
+    assert "downrange_excess_km" not in set(without.summary["quantity"])
+    entryguide.build_report(tmp_path / "b", fly_nominal=True)
+    assert "flown without the per-draw bounds (`[montecarlo] bounds = false`)" in (tmp_path / "b" / "report.md").read_text()

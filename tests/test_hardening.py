@@ -259,9 +259,12 @@ def test_ctrl_c_stops_cleanly_and_resume_completes(tmp_path, baseline):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[montecarlo]\nruns = 1500\nchunk_size = 10\n")
     out = tmp_path / "int"
+    # SIGINT at its default, as for a command typed at a terminal: a shell starts a background job with SIGINT
+    # ignored, the ignore survives exec, and a test suite launched with `&` would then see Ctrl-C do nothing
     proc = subprocess.Popen([sys.executable, "-m", "entryguide", "montecarlo", "--config", str(cfg), "--out", str(out),
                              "--workers", "2", "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while time.time() < deadline and not (out / "parts").exists():
         time.sleep(0.01)
