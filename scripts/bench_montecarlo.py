@@ -22,7 +22,7 @@ How memory is measured (Linux):
     process and all its descendants, sampled every 0.1 s; a peak shorter than that can be missed.
 
 Usage:  python scripts/bench_montecarlo.py [--sizes 1000 10000 100000] [--backend local|dask] [--workers N]
-            [--law nussbaum] [--no-report] [--only-scaling] [--runs 1000] [--scipy-runs 5]
+            [--law nussbaum] [--no-report] [--no-bounds] [--only-scaling] [--runs 1000] [--scipy-runs 5]
 """
 from __future__ import annotations
 
@@ -126,10 +126,18 @@ def child_campaign(args) -> None:
             wall = time.perf_counter() - t0
         print(json.dumps({"wall_s": wall, **_peaks(sampler)}))
         return
+    config = None
+    if not args.bounds:
+        import dataclasses
+
+        from entryguide.model import Config
+
+        default = Config()
+        config = dataclasses.replace(default, montecarlo=dataclasses.replace(default.montecarlo, bounds=False))
     with PssSampler() as sampler:
         t0 = time.perf_counter()
-        campaign = entryguide.run_campaign(out, runs=args.child, laws=[args.law], backend=args.backend,
-                                           workers=args.workers)
+        campaign = entryguide.run_campaign(out, config=config, runs=args.child, laws=[args.law],
+                                           backend=args.backend, workers=args.workers)
         wall = time.perf_counter() - t0
     m = campaign.manifest
     print(json.dumps({"wall_s": wall, "fly_s": m["wall_time_s"], "runs_per_s": m["runs_per_s"],
@@ -145,7 +153,8 @@ def _child(*args: str) -> dict:
 
 def scaling(args) -> None:
     workers = args.workers or len(os.sched_getaffinity(0))
-    print(f"campaign scaling, law {args.law}, backend {args.backend}, {workers} workers; peak memory: campaign "
+    print(f"campaign scaling, law {args.law}, backend {args.backend}, {workers} workers"
+          f"{'' if args.bounds else ', no bound flights'}; peak memory: campaign "
           "process (getrusage self) / largest worker (getrusage children) / all processes (summed Pss, sampled 0.1 s)")
     print(f"{'runs':>8} {'runs/s':>8} {'total s':>8} {'campaign MB':>12} {'worker MB':>10} {'all MB':>8}"
           + (f" | {'report s':>8} {'report MB':>10}" if args.report else ""))
@@ -153,7 +162,7 @@ def scaling(args) -> None:
         for n in args.sizes:
             out = Path(tmp) / f"c{n}"
             c = _child("--child", str(n), "--out", str(out), "--backend", args.backend, "--law", args.law,
-                       "--workers", str(workers))
+                       "--workers", str(workers), *([] if args.bounds else ["--no-bounds"]))
             line = (f"{n:>8} {c['runs_per_s']:>8.0f} {c['wall_s']:>8.1f} {c['self_mb']:>12.0f} "
                     f"{c['children_mb']:>10.0f} {c['pss_mb']:>8.0f}")
             if args.report:
@@ -169,6 +178,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--law", default="nussbaum")
     ap.add_argument("--no-report", dest="report", action="store_false", help="do not time the reports")
+    ap.add_argument("--no-bounds", dest="bounds", action="store_false",
+                    help="scaling campaigns without the per-draw bound flights ([montecarlo] bounds = false)")
     ap.add_argument("--only-scaling", action="store_true", help="only the scaling table")
     ap.add_argument("--runs", type=int, default=1000, help="runs of the kernel and 1-vs-2-worker figures")
     ap.add_argument("--scipy-runs", type=int, default=5)
