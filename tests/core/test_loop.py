@@ -335,3 +335,36 @@ def test_dense_output_reproduces_a_cubic_and_holds_a_still_state():
         dense_state(cubic(t0), slope(t0), cubic(t0 + dt), slope(t0 + dt), dt, tau, out)
         np.testing.assert_allclose(out[:2], cubic(t0 + tau)[:2], rtol=1e-14, atol=1e-12)
         assert out[2] == -1.0
+
+
+@pytest.mark.skipif(not __import__("numba").config.DISABLE_JIT, reason="watches a kernel call: pure Python only")
+def test_a_profiled_run_places_the_switching_functions_on_the_dense_output(monkeypatch, reference):
+    """The loop's rule (core/loop.py): with a density profile the switching functions (saturation, the law's
+    kinks, the actuator's limits) are placed on the dense output, the terminal speed and the activation by
+    partial RK4 steps; without a profile every event by partial RK4 steps."""
+    import pandas as pd
+
+    from entryguide.core import loop
+    from entryguide.dispersions import DispersionModel
+    from entryguide.model import AtmospherePerturbation
+
+    calls = []
+    located = loop.locate_event
+
+    def watch(event, *args):
+        calls.append((event, args[8]))  # (event, dense)
+        return located(event, *args)
+
+    monkeypatch.setattr(loop, "locate_event", watch)
+    draws = pd.DataFrame([{"mass_factor": 1.03, "density_factor": 0.85, "cl_factor": 0.8, "cd_factor": 1.2,
+                           "atmosphere_seed": np.uint64(12345)}])
+    model = DispersionModel(AtmospherePerturbation("gauss-markov", sigma_pct=5.0))
+    assert fly_entry(Setup(), "hgogl", reference=reference, draws=draws, model=model).terminal["status"] == "ok"
+    profiled = set(calls)
+    calls.clear()
+    assert fly_entry(Setup(), "hgogl", reference=reference, draws=draws).terminal["status"] == "ok"
+    plain = set(calls)
+    switches = {e for e, _ in profiled if e >= loop.EVENT_SWITCH0}
+    assert switches and {(e, True) for e in switches} <= profiled and not {(e, False) for e in switches} & profiled
+    assert (loop.EVENT_SPEED, False) in profiled and (loop.EVENT_ACTIVATION, False) in profiled
+    assert plain and not any(dense for _, dense in plain)  # no profile: partial RK4 steps throughout
