@@ -518,11 +518,12 @@ def bounds_facts(runs: pd.DataFrame, laws: list[str]) -> dict:
     return facts
 
 
-def _bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, flown: bool = True) -> list[Block]:
+def _bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bool) -> list[Block]:
+    """``requested``: the campaign's ``[montecarlo] bounds`` (without them, say why they are missing)."""
     b = [Block("h2", "What bounds the miss")]
     if not has_bounds(runs):
         b.append(Block("p", "This campaign was flown without the per-draw bounds (`[montecarlo] bounds = false`); "
-                            "fly it with `bounds = true` to see them." if not flown else
+                            "fly it with `bounds = true` to see them." if not requested else
                             "This campaign was flown before the per-draw bounds existed; fly it again to see them."))
         return b
     fx = bounds_facts(runs, laws)
@@ -942,7 +943,7 @@ def build_report(folder: Path, command: str = "", fly_nominal: bool = False) -> 
     b.extend(_sensitivity_blocks(config, runs, laws))
     b.extend(_lateral_blocks(summary, laws, setup))
     b.extend(_realism_blocks(folder, plan, runs, laws))
-    b.extend(_bounds_blocks(runs, laws, figs, flown=config.montecarlo.bounds))
+    b.extend(_bounds_blocks(runs, laws, figs, requested=config.montecarlo.bounds))
     if "nussbaum" in laws:
         ablation, ablation_nominal, same_plan = _ablation_rows(folder, plan, runs)
         b.extend(_ablation_blocks(ablation, ablation_nominal, same_plan, folder, plan.runs))

@@ -27,6 +27,12 @@ def gravity(radius, mu):
     return mu / (radius * radius)
 
 
+@njit(inline="always")
+def has_profile(prm):
+    """Whether the run carries a density-ratio profile (at least two nodes at the tail of prm)."""
+    return prm[ly.P_ATM_N] >= 2.0
+
+
 @njit
 def profile_ratio(altitude, prm):
     """q(h) and dq/dh of the run's density-ratio profile (1, 0 without one), -, 1/m.
@@ -38,7 +44,7 @@ def profile_ratio(altitude, prm):
     n = int(prm[ly.P_ATM_N])
     q = 1.0
     dq = 0.0
-    if n >= 2:
+    if has_profile(prm):
         h0 = prm[ly.P_ATM_H0]
         dh = prm[ly.P_ATM_DH]
         x = (altitude - h0) / dh

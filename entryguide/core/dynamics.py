@@ -3,7 +3,7 @@ import math
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.atmosphere import density, profile_ratio
+from entryguide.core.atmosphere import density, has_profile, profile_ratio
 
 
 @njit
@@ -27,7 +27,7 @@ def aero_accelerations(radius, speed, prm):
     altitude = radius - prm[ly.P_R0]
     scale_height = prm[ly.P_HS] * prm[ly.P_HS_FACTOR]
     q, dq = 1.0, 0.0
-    if prm[ly.P_ATM_N] >= 2.0:  # a density-ratio profile (no call without one)
+    if has_profile(prm):  # no call without one
         q, dq = profile_ratio(altitude, prm)
     rho = density(altitude, prm[ly.P_RHO0], scale_height, prm[ly.P_DENSITY_FACTOR]) * q
     drag = 0.5 * rho * speed * speed / prm[ly.P_BALLISTIC] * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR]

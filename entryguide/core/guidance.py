@@ -27,8 +27,13 @@ def smooth_input(u):
 @njit
 def smooth_input_slope(u):
     """dg/du = 4 / (e^u + e^-u)^2 = 1 - tanh(u)^2, in (0, 1]."""
-    t = math.tanh(u)
-    return 1.0 - t * t
+    return smooth_input_slope_from(smooth_input(u))
+
+
+@njit
+def smooth_input_slope_from(g_u):
+    """dg/du from g(u) = tanh(u) itself, 1 - g^2 (one tanh serves both), in (0, 1]."""
+    return 1.0 - g_u * g_u
 
 
 @njit
@@ -81,7 +86,7 @@ def nussbaum_law(u, nuss_x, gstar, gstar_rate, g0, drag, dgstar_dx1, tau, gamma_
     1/2 g~^2 (dg*/dx1 D)^2); the paper prints 1/2 ||g~ dg*/dx1 D||^2, one power too many.
     """
     g_u = smooth_input(u)
-    slope = 1.0 - g_u * g_u  # smooth_input_slope(u) without a second tanh
+    slope = smooth_input_slope_from(g_u)
     g_err = g_u - gstar  # g~ = g - g*
     damping = 0.5 * (dgstar_dx1 * drag) ** 2
     if damping > damping_cap:

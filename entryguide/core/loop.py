@@ -31,7 +31,7 @@ import numpy as np
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.actuator import bank_derivatives, clip, switching_functions
-from entryguide.core.atmosphere import gravity
+from entryguide.core.atmosphere import gravity, has_profile
 from entryguide.core.drag import drag_rate_p_trig
 from entryguide.core.dynamics import aero_accelerations, plant_derivatives
 from entryguide.core.lateral import initial_sign, reversal_margin
@@ -382,7 +382,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     # integration error is metres at the default step (README, "Numerics"): the law's kinks and the actuator's
     # limits are then placed on the step's dense output (a quarter of the cost), terminal events, the
     # activation and reversals still by partial RK4 steps
-    profiled = prm[ly.P_ATM_N] >= 2.0
+    profiled = has_profile(prm)
     active = 0
     t = 0.0
     sat_time = 0.0

@@ -2,6 +2,7 @@
 import dataclasses
 import math
 
+import numba
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -337,7 +338,7 @@ def test_dense_output_reproduces_a_cubic_and_holds_a_still_state():
         assert out[2] == -1.0
 
 
-@pytest.mark.skipif(not __import__("numba").config.DISABLE_JIT, reason="watches a kernel call: pure Python only")
+@pytest.mark.skipif(not numba.config.DISABLE_JIT, reason="watches a kernel call: pure Python only")
 def test_a_profiled_run_places_the_switching_functions_on_the_dense_output(monkeypatch, reference):
     """The loop's rule (core/loop.py): with a density profile the switching functions (saturation, the law's
     kinks, the actuator's limits) are placed on the dense output, the terminal speed and the activation by

@@ -48,11 +48,11 @@ def test_scale_height_factor_changes_the_plant_only():
     sense(10.0, y, 10.0, 1.8, g, 0.0, *trig, _prm(), ref, -1, sense_nom)
     assert meas[ly.M_F] == sense_nom[ly.M_F]  # the guidance's model keeps the nominal hs
     # without navigation errors, f and g0 (Eq. 14) of the true gamma and the plant's gravity
-    from entryguide.core.drag import control_gain_g0, drag_accel_f
+    from entryguide.core.drag import drag_accel_f  # Eq. (14) itself is checked by finite differences (test_drag)
 
     assert meas[ly.M_G] == g
     assert meas[ly.M_F] == drag_accel_f(10.0, v, -0.1, R0 + h, g, hs)
-    assert meas[ly.M_G0] == control_gain_g0(10.0, 1.8, v, -0.1, g, hs)
+    assert meas[ly.M_G0] == pytest.approx(-(v / hs + 2 * g / v) * 1.8 * 10.0 * math.cos(-0.1) / v, rel=1e-14)
 
 
 def test_profile_hits_its_nodes_is_c1_and_its_slope_is_the_derivative():
