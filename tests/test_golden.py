@@ -159,3 +159,48 @@ def test_first_draws_of_the_seeded_campaign_are_pinned(sampling):
         default = sample_factors(plan_with(Config(), runs=3).config)
         assert default["seed"].tolist() == pinned["seed"]
         assert all(math.isclose(a, b, rel_tol=1e-15) for a, b in zip(default["cd_factor"], pinned["cd_factor"]))
+
+
+# the flight-like loop and the realistic dispersions, pinned at a1317fe: the guidance cycle, the actuator, the
+# reversals, the sensors and navigation errors and the Gauss-Markov density all move these numbers
+# (case, law): t_final_s, downrange_km, h_final_km, crossrange_km, reversals
+REALISM = {
+    ("flight_run1", "nussbaum"): (201.91232103380645, 691.9002363752995, 8.022980216031556, -1.0378499647425716, 2),
+    ("flight_run1", "hgogl"): (199.78987087570488, 691.635670024, 6.898362263979834, -1.1176517492607496, 2),
+    ("realistic_draw1", "nussbaum"): (209.48065678341268, 697.1507521943676, 9.017098133631862, 0.4881531449130471,
+                                      2),
+    ("realistic_draw1", "hgogl"): (200.62448756977298, 693.0201368337781, 8.513841903639332, 0.4147032405388894, 4),
+}
+
+
+@pytest.fixture(scope="module")
+def realism_cases():
+    """configs/flight.toml with Table 2's run 1; configs/mars-realistic.toml's draw 1 (seed 20190425)."""
+    import dataclasses
+    from pathlib import Path
+
+    from entryguide.config import load_config
+    from entryguide.dispersions import DispersionModel, sample_draws
+    from entryguide.reference import build_reference
+
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    flight = campaign_setup(load_config(configs / "flight.toml").setup, 0.425)
+    cfg = load_config(configs / "mars-realistic.toml")
+    cfg = dataclasses.replace(cfg, montecarlo=dataclasses.replace(cfg.montecarlo, runs=3))
+    realistic = campaign_setup(cfg.setup, cfg.montecarlo.observer_gain_eps)
+    return {"flight_run1": dict(setup=flight, factors=RUN1, reference=build_reference(flight)),
+            "realistic_draw1": dict(setup=realistic, draws=sample_draws(cfg).iloc[[1]],
+                                    model=DispersionModel.of(cfg), reference=build_reference(realistic))}
+
+
+@pytest.mark.parametrize("case,law", sorted(REALISM))
+def test_flight_like_and_realistic_terminal_values_are_pinned(case, law, realism_cases):
+    kw = dict(realism_cases[case])
+    t = fly_entry(kw.pop("setup"), law, kw.pop("factors", Factors()), **kw).terminal
+    t_final, downrange, h_final, crossrange, reversals = REALISM[(case, law)]
+    assert t["status"] == "ok"
+    assert t["t_final_s"] == pytest.approx(t_final, abs=S)
+    assert t["downrange_km"] == pytest.approx(downrange, abs=KM)
+    assert t["h_final_km"] == pytest.approx(h_final, abs=KM)
+    assert t["crossrange_km"] == pytest.approx(crossrange, abs=KM)
+    assert t["reversals"] == reversals
