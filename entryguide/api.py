@@ -69,18 +69,17 @@ def list_laws() -> list[LawInfo]:
     Examples
     --------
     >>> import entryguide
-    >>> [law.name for law in entryguide.list_laws()]
-    ['open-loop', 'hgogl', 'nussbaum', 'pd-drag', 'state-feedback', 'eso', 'apollo', 'fnpeg']
-    >>> entryguide.list_laws()[1].parameters
-    ('k1_per_s2', 'k2_per_s')
+    >>> laws = entryguide.list_laws()
+    >>> all(law.label and law.source for law in laws), any(law.idealised for law in laws)
+    (True, True)
     """
     from entryguide import laws as registry
 
     out = []
     for name in registry.USER_LAWS:
         spec = registry.get(name)
-        out.append(LawInfo(name, spec.display_label(), spec.module.SOURCE, spec.feedback, spec.idealised,
-                           tuple(p.name for p in spec.module.PARAMETERS) if spec.configurable else ()))
+        out.append(LawInfo(name, spec.display_label(), spec.source, spec.feedback, spec.idealised,
+                           tuple(p.name for p in spec.law.parameters) if spec.configurable else ()))
     return out
 
 
@@ -135,7 +134,7 @@ def _factors(mass, density, cl, cd) -> "Factors":
     return Factors(**values)
 
 
-def fly(law: str = "nussbaum", *, config: "PathLike | Config | None" = None, mass_factor: float = 1.0,
+def fly(law: str | None = None, *, config: "PathLike | Config | None" = None, mass_factor: float = 1.0,
         density_factor: float = 1.0, cl_factor: float = 1.0, cd_factor: float = 1.0, bank_deg: float | None = None,
         trajectory: bool = False) -> "Flight":
     """Fly one entry and return its terminal values (and, if asked, its time history).
@@ -143,7 +142,8 @@ def fly(law: str = "nussbaum", *, config: "PathLike | Config | None" = None, mas
     Parameters
     ----------
     law : str
-        A law listed by :func:`list_laws` (default ``"nussbaum"``, the paper's law).
+        A law listed by :func:`list_laws` (default: the first of the built-in configuration's laws, the
+        paper's law).
     config : path or Config, optional
         A TOML file overlaying the built-in defaults (``configs/paper.toml``), or a
         Config; the single-flight observer epsilon applies.
@@ -151,8 +151,8 @@ def fly(law: str = "nussbaum", *, config: "PathLike | Config | None" = None, mas
         Multiplicative dispersions of the plant's mass, density, C_L and C_D, each in
         [0.01, 100] (-); 1 is nominal.
     bank_deg : float, optional
-        With ``law="open-loop"``: a constant bank in [0, 180] deg (default: the
-        reference bank history).
+        With a law that can fly a constant bank (``open-loop``): that bank in [0, 180] deg
+        (default: the reference bank history).
     trajectory : bool
         Also record the time history, every ``numerics.record_step_s`` (0.4 s).
 
@@ -173,22 +173,24 @@ def fly(law: str = "nussbaum", *, config: "PathLike | Config | None" = None, mas
     Examples
     --------
     >>> import entryguide
-    >>> flight = entryguide.fly("hgogl", density_factor=0.9)
+    >>> flight = entryguide.fly(density_factor=0.9)  # the default law, the paper's
     >>> flight.status
     'ok'
     >>> round(flight.terminal["downrange_error_km"], 3), round(flight.terminal["altitude_error_km"], 3)
-    (1.255, -0.962)
-    >>> history = entryguide.fly("nussbaum", trajectory=True).trajectory
+    (0.478, -0.976)
+    >>> history = entryguide.fly(trajectory=True).trajectory
     >>> history[["t_s", "h_km", "v_kms"]].iloc[-1].round(2).tolist()
     [226.08, 10.0, 0.5]
     """
+    from entryguide import laws as registry
     from entryguide.simulate import fly_entry
 
-    _check_law(law)
+    law = registry.DEFAULT_LAWS[0] if law is None else _check_law(law)
     cfg = _config(config)
     if bank_deg is not None:
-        if law != "open-loop":
-            raise ConfigError("--bank-deg", "only applies to --law open-loop")
+        flies_bank = registry.constant_bank_law().name
+        if law != flies_bank:
+            raise ConfigError("--bank-deg", f"only applies to --law {flies_bank}")
         if isinstance(bank_deg, bool) or not isinstance(bank_deg, (int, float)) or not (
                 math.isfinite(bank_deg) and 0.0 <= bank_deg <= 180.0):
             raise ConfigError("--bank-deg", f"must be in [0, 180] deg, got {bank_deg!r}")
@@ -414,10 +416,10 @@ def open_campaign(folder: PathLike) -> Campaign:
     --------
     >>> import tempfile, pathlib, entryguide
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "demo"
-    >>> _ = entryguide.run_campaign(out, runs=6, laws="hgogl", workers=1)
+    >>> _ = entryguide.run_campaign(out, runs=6, workers=1)
     >>> campaign = entryguide.open_campaign(out)
-    >>> campaign.laws, campaign.n_runs, campaign.complete
-    (('hgogl',), 6, True)
+    >>> len(campaign.laws), campaign.n_runs, campaign.complete
+    (2, 6, True)
     >>> flight = campaign.refly(3)
     >>> flight.terminal["downrange_km"] == campaign.stored_run(3)["downrange_km"]
     True
@@ -500,17 +502,14 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
     >>> import tempfile, pathlib, entryguide
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "demo"
     >>> campaign = entryguide.run_campaign(out, runs=20, seed=7, workers=1)
-    >>> campaign.runs.groupby("law")["status"].value_counts().to_dict()
-    {('hgogl', 'ok'): 20, ('nussbaum', 'ok'): 20}
+    >>> campaign.runs["status"].value_counts().to_dict()  # two laws, 20 runs each
+    {'ok': 40}
     >>> stats = campaign.summary.set_index(["law", "quantity"])
-    >>> stats.loc[("nussbaum", "downrange_error_km"), ["mean", "std"]].round(3).tolist()
+    >>> stats.loc[(campaign.laws[0], "downrange_error_km"), ["mean", "std"]].round(3).tolist()
     [-7.295, 17.611]
     """
     from entryguide.campaign import campaign_lock, default_folder, plan_with
     from entryguide.campaign import run_campaign as fly_campaign
-    from entryguide.report import build_report as write_report, flight_like, store_ablation, store_ideal_loop
-    from entryguide.report import store_nominal
-    from entryguide.tuning import TUNED_LAWS, store_tuning
 
     laws = _campaign_laws(laws)
     if resume and out is None:
@@ -535,20 +534,13 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
         campaign = Campaign(folder, result.plan, result.summary, result.manifest)
         if report:
             from entryguide.display import campaign_report
+            from entryguide.extras import fly_extras
+            from entryguide.report import build_report as write_report
+            from entryguide.studies import STUDIES
 
             say(campaign_report(campaign))  # the campaign's numbers first; the extras take longer
-            store_nominal(folder, result.plan.config.setup, list(result.plan.laws))  # single-case observer epsilon
-            cfg, flown, n_workers = result.plan.config, list(result.plan.laws), result.manifest["workers"]
-            if "nussbaum" in flown:
-                say("ablation: the paper's law with one part changed at a time, and HGOGL, on the same draws")
-                store_ablation(folder, cfg, result.plan.fingerprint, n_workers)
-            if set(TUNED_LAWS) <= set(flown):
-                say("equal tuning: both laws' gains searched on other draws (seed + 1), then flown on the same draws")
-                store_tuning(folder, cfg, result.plan.fingerprint, n_workers, say)
-            if flight_like(cfg.setup):
-                say("what realism costs: the same laws in the paper's ideal loop, on the same draws")
-                store_ideal_loop(folder, cfg, result.plan.fingerprint, n_workers)
-            write_report(folder, command)
+            fly_extras(folder, result.plan, result.manifest["workers"], STUDIES, say)
+            write_report(folder, command, STUDIES)
     return campaign
 
 
@@ -593,7 +585,8 @@ def _flatten(tree: dict, prefix: str = "") -> dict:
     return out
 
 
-def build_report(folder: PathLike, *, fly_nominal: bool = False, _command: str = "") -> Path:
+def build_report(folder: PathLike, *, fly_nominal: bool = False, log: Callable[[str], None] | None = None,
+                 _command: str = "") -> Path:
     """Write the comparison report of a finished campaign folder; no run is flown.
 
     Writes ``report.md`` (figures as PNG files beside it), a self-contained
@@ -606,8 +599,11 @@ def build_report(folder: PathLike, *, fly_nominal: bool = False, _command: str =
     folder : path
         A finished campaign folder.
     fly_nominal : bool
-        First fly and store the nominal case of every law (a folder made without
-        ``report=True`` has none).
+        First fly and store what ``report=True`` adds to a campaign (a folder made
+        without it has none): the nominal case of every law, the ideal loop for a
+        flight-like loop, and each applicable study's extras, on the campaign's workers.
+    log : callable, optional
+        Called with one line per step of those flights.
 
     Returns
     -------
@@ -630,14 +626,20 @@ def build_report(folder: PathLike, *, fly_nominal: bool = False, _command: str =
     >>> sorted(p.name for p in out.glob("fig[1-2]_*.png"))
     ['fig1_tanh_sat.png', 'fig2_drag_velocity.png']
     """
-    from entryguide.campaign import campaign_lock, check_finished
+    from entryguide.campaign import campaign_lock, check_finished, load_campaign
     from entryguide.report import build_report as write_report
+    from entryguide.studies import STUDIES
 
     folder = Path(folder)
     command = _command or f"python: entryguide.build_report({str(folder)!r}, fly_nominal={fly_nominal})"
     check_finished(folder)  # a clear error before anything is written
     with campaign_lock(folder, command):
-        return write_report(folder, command, fly_nominal)
+        if fly_nominal:  # the same extras as compare-laws, on the campaign's worker count
+            from entryguide.extras import fly_extras
+
+            plan, _, manifest = load_campaign(folder)
+            fly_extras(folder, plan, int(manifest.get("workers") or 1), STUDIES, log or (lambda message: None))
+        return write_report(folder, command, STUDIES)
 
 
 def analyse_sensitivity(folder: PathLike) -> "pd.DataFrame":
@@ -673,7 +675,7 @@ def analyse_sensitivity(folder: PathLike) -> "pd.DataFrame":
     >>> from entryguide.config import config_from_dict
     >>> design = config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 12}})
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "sobol"
-    >>> _ = entryguide.run_campaign(out, config=design, laws="hgogl", workers=1)
+    >>> _ = entryguide.run_campaign(out, config=design, workers=1)
     >>> table = entryguide.analyse_sensitivity(out)
     >>> table["method"].iloc[0], table["input"].unique().tolist()
     ('Sobol', ['mass', 'density', 'cl', 'cd'])

@@ -38,6 +38,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from entryguide.laws import constant_bank_law
 from entryguide.model import Setup
 from entryguide.reference import Reference
 
@@ -69,7 +70,7 @@ def altitude_floor_km(setup: Setup, reference: Reference, factors) -> np.ndarray
     from entryguide.core.atmosphere import profile_ratio
     from entryguide.model import parameter_vector
 
-    batch = run_parameters(parameter_vector(setup, "open-loop"), factors)
+    batch = run_parameters(parameter_vector(setup, constant_bank_law().name), factors)
     k = batch[:, ly.P_DENSITY_FACTOR] * batch[:, ly.P_CD_FACTOR] / batch[:, ly.P_MASS_FACTOR]
     f_hs = batch[:, ly.P_HS_FACTOR]
     d_ref = _reference_final_drag(reference)
@@ -112,7 +113,7 @@ def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[
 
     flown = {}
     for name, bank in (("lift_up", LIFT_UP_DEG), ("lift_down", LIFT_DOWN_DEG)):
-        out, _, _ = fly_many(setup, "open-loop", factors, reference, bank_deg=bank)
+        out, _, _ = fly_many(setup, constant_bank_law().name, factors, reference, bank_deg=bank)
         flown[name] = terminal_table(setup, out)
     up, down = flown["lift_up"], flown["lift_down"]
     return {

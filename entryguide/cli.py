@@ -165,7 +165,7 @@ def single(
             flight = campaign.refly(run, law, trajectory=out is not None)
             stored = {**campaign.stored_run(run, law), "flown_by": campaign.flown_by}
         else:
-            flight = entryguide.fly(law or "nussbaum", config=config, mass_factor=mass_factor,
+            flight = entryguide.fly(law, config=config, mass_factor=mass_factor,
                                     density_factor=density_factor, cl_factor=cl_factor, cd_factor=cd_factor,
                                     bank_deg=bank_deg, trajectory=out is not None)
             stored = None
@@ -247,18 +247,20 @@ def compare_laws(
 @app.command()
 def report(
     folder: Path = typer.Argument(..., help="A finished campaign folder."),
-    fly_nominal: bool = typer.Option(False, "--fly-nominal", help="Fly and store the nominal cases, the "
-                                     "ablation and the equal tuning first (for a folder made by montecarlo)."),
+    fly_nominal: bool = typer.Option(False, "--fly-nominal", help="Fly and store what compare-laws adds first: "
+                                     "the nominal cases, the ideal loop and each applicable study's extras (for a "
+                                     "folder made by montecarlo)."),
     debug: bool = DebugOpt,
 ):
     """Rebuild the report of a finished campaign folder.
 
-    No run is flown; with --fly-nominal, only the nominal cases, the ablation and the equal tuning.
+    No run is flown; with --fly-nominal, only what compare-laws adds to a campaign, on its workers.
     """
     with _guard(debug):
         import entryguide
 
-        entryguide.build_report(folder, fly_nominal=fly_nominal, _command=_command_line())
+        entryguide.build_report(folder, fly_nominal=fly_nominal, log=lambda m: typer.echo(m, err=True),
+                                _command=_command_line())
         typer.echo(f"report: {folder / 'report.md'} and {folder / 'report.html'}")
 
 

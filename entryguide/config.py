@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from entryguide import laws as law_registry
+from entryguide.dispersions import check_profile_coverage, dimensions, file_sha256, read_profiles, saltelli_base
 from entryguide.errors import ConfigError  # noqa: F401 - raised here, defined with the other errors
 from entryguide.model import (
     DISPERSED,
@@ -194,28 +195,18 @@ def build_dataclass(cls, values: dict, section: str, base=None, loc: _Locator | 
     return dataclasses.replace(base, **checked)
 
 
-def _hurwitz(coeffs) -> bool:
-    return bool(np.all(np.real(np.roots(coeffs)) < 0.0))
-
-
 def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: float | None = None) -> None:
-    """Cross-field checks: Hurwitz matrices (A0, F0) and RK4 stability of the fast loops."""
-    n, ob, sg, dt = setup.laws.nussbaum, setup.observer, setup.safeguards, setup.numerics.step_s
-    if not _hurwitz([1.0, n.alpha1, n.alpha2, n.alpha3]):
-        raise ConfigError("nussbaum.alpha1/alpha2/alpha3",
-                          f"A0 is not Hurwitz (need alpha1 alpha2 > alpha3): {n.alpha1:g} * {n.alpha2:g} <= {n.alpha3:g}",
-                          where("nussbaum"))
-    if not _hurwitz([1.0, ob.h1, ob.h2]):
+    """Cross-field checks: each law's own (``Law.check_parameters``: Hurwitz matrices, RK4 stability of its
+    modes), F0 of the observer, and RK4 stability of the observer and the derivative filter."""
+    ob, sg, dt = setup.observer, setup.safeguards, setup.numerics.step_s
+    if not bool(np.all(np.real(np.roots([1.0, ob.h1, ob.h2])) < 0.0)):
         raise ConfigError("observer.h1/h2", "F0 is not Hurwitz (need h1 > 0, h2 > 0)", where("observer"))
-    k1, k2 = setup.hgogl_gains()
-    if not _hurwitz([1.0, k2, k1]):
-        raise ConfigError("hgogl.k1_per_s2/k2_per_s", "HGOGL error dynamics not Hurwitz", where("hgogl"))
-    for spec in law_registry.REGISTRY.values():  # a law module's own cross-field checks (``check_parameters``)
-        check = getattr(spec.module, "check_parameters", None)
-        problem = check(spec.resolved(setup), setup, RK4_STABLE) if spec.configurable and check else None
-        if problem is not None:
+    for spec in law_registry.REGISTRY.values():
+        problem = spec.check(setup, RK4_STABLE)
+        if problem is not None:  # (key of the law's section, or "section.key" of a shared one; message)
             key, message = problem
-            raise ConfigError(f"{spec.name}.{key}", message, where(spec.name, key))
+            section, _, name = key.rpartition(".") if "." in key else (spec.name, "", key)
+            raise ConfigError(f"{section}.{name}", message, where(section, name))
     for eps, field in ((ob.observer_gain_eps, "observer.observer_gain_eps"), (mc_eps, "montecarlo.observer_gain_eps")):
         if eps is None:
             continue
@@ -228,10 +219,6 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
         raise ConfigError("safeguards.gstar_filter_tau_s",
                           f"must be >= numerics.step_s / {RK4_STABLE} = {dt / RK4_STABLE:.3g} s for a stable filter",
                           where("safeguards", "gstar_filter_tau_s"))
-    if math.isfinite(sg.damping_gain_cap_per_s) and (n.k + sg.damping_gain_cap_per_s) * dt > RK4_STABLE:
-        raise ConfigError("safeguards.damping_gain_cap_per_s",
-                          f"k + cap = {n.k + sg.damping_gain_cap_per_s:g} 1/s is too stiff for step_s = {dt:g} s",
-                          where("safeguards", "damping_gain_cap_per_s"))
     if 1.0 <= sg.nussbaum_x_max < math.inf:  # N(X) = exp(X^2) cos(pi X / 2) <= 0 from |X| = 1 on
         raise ConfigError("safeguards.nussbaum_x_max", f"must be in (0, 1) or inf (paper-literal), got "
                           f"{sg.nussbaum_x_max:g}: N(X) = exp(X^2) cos(pi X/2) is <= 0 from |X| = 1 on, which "
@@ -251,7 +238,6 @@ def check_design(config: Config, field: str, where: str = "") -> None:
     """A Saltelli design needs runs = N (D + 2), N a power of 2, for its D inputs."""
     if config.montecarlo.sampling != "saltelli":
         return
-    from entryguide.dispersions import dimensions, saltelli_base
 
     d = len(dimensions(config))
     if saltelli_base(config.montecarlo.runs, d) is None:
@@ -377,7 +363,6 @@ def _resolve_profiles(atmosphere: AtmospherePerturbation, setup, source: str, lo
     path = Path(atmosphere.file).expanduser()
     if not path.is_absolute() and source and Path(source).exists():
         path = Path(source).resolve().parent / path
-    from entryguide.dispersions import check_profile_coverage, file_sha256, read_profiles
 
     where = loc.where("atmosphere.perturbation", "file")
     profiles = read_profiles(str(path), where=where)  # validates, or ConfigError

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from entryguide.core import layout as ly
+from entryguide.errors import ConfigError
 from entryguide.model import DISPERSED, AtmospherePerturbation, Config, Sensors
 
 SEED_SCALE = float(2**53)  # a uniform draw u in (0, 1) gives the seed floor(u 2^53)
@@ -237,7 +238,6 @@ def read_profiles(path: str, where: str = "") -> Profiles:
     on a uniform grid of the file's smallest altitude spacing.  Errors are ConfigErrors
     naming the file and what is wrong.
     """
-    from entryguide.config import ConfigError
 
     field = "atmosphere.perturbation.file"
     p = Path(path)
@@ -279,7 +279,6 @@ def read_profiles(path: str, where: str = "") -> Profiles:
 def check_profile_coverage(profiles: Profiles, setup, where: str = "", entry_offset_km: float = 0.0) -> None:
     """The profiles must cover the flight's altitudes: from 5 km below the target altitude to the
     highest entry altitude the draws can give (``entry_offset_km`` above the entry interface)."""
-    from entryguide.config import ConfigError
 
     lo_km = profiles.h0_m / 1e3
     hi_km = lo_km + (profiles.ratios.shape[0] - 1) * profiles.dh_m / 1e3

@@ -1,21 +1,23 @@
 """The law registry on the Python side: names, labels and parameter dataclasses of every law.
 
-Built from :data:`entryguide.core.laws.LAWS` (one kernel module per law): each
-module's ``PARAMETERS`` become a frozen dataclass (its config section, validated
-like every other section), its position in ``LAWS`` is the index the kernels take.
-Nothing else in the package lists the laws.
+Built from :data:`entryguide.core.laws.LAWS` (one :class:`~entryguide.core.laws.base.Law`
+per kernel module): each law's ``parameters`` become a frozen dataclass (its config section,
+validated like every other section), its position in ``LAWS`` is the index the kernels take.
+Nothing else in the package lists the laws or names one: what the framework needs of a law
+(its checks, tuning knobs, report panels, colour) it reads from the law's specification here.
 """
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from dataclasses import dataclass
-from types import ModuleType
 
 import numpy as np
 
 from entryguide.core import layout as ly
 from entryguide.core.laws import LAWS
-from entryguide.model import spec
+from entryguide.core.laws.base import Law
+from entryguide.fields import spec
 
 
 def _attribute(name: str) -> str:
@@ -26,42 +28,56 @@ def _class_name(name: str) -> str:
     return "".join(part.capitalize() for part in name.split("-")) + "Parameters"
 
 
-def _parameter_class(module: ModuleType) -> type:
+def _parameter_class(law: Law) -> type:
     fields = []
-    for p in module.PARAMETERS:
+    for p in law.parameters:
         kind = float if p.default is not None else float | None
         fields.append((p.name, kind, spec(p.default, p.lo, p.hi, p.unit, p.lo_open, p.hi_open, p.doc)))
-    cls = dataclasses.make_dataclass(_class_name(module.NAME), fields, frozen=True)
-    cls.__doc__ = f"Parameters of `{module.NAME}`: {module.LABEL} ({module.SOURCE})."
+    cls = dataclasses.make_dataclass(_class_name(law.name), fields, frozen=True)
+    cls.__doc__ = f"Parameters of `{law.name}`: {law.label} ({law.source})."
     cls.__module__ = __name__
     globals()[cls.__name__] = cls  # picklable by name (workers, Dask)
     return cls
 
 
+def call(target: str, setup):
+    """Call the Python function named ``"package.module:function"`` with ``setup``."""
+    module_name, function = target.split(":")
+    return getattr(importlib.import_module(module_name), function)(setup)
+
+
 @dataclass(frozen=True)
 class LawSpec:
-    """One registered law: its kernel module, index and parameter dataclass."""
+    """One registered law: its specification, index and parameter dataclass."""
 
     name: str
     index: int
-    module: ModuleType
+    law: Law
     parameters: type
 
     @property
     def label(self) -> str:
-        return self.module.LABEL
+        return self.law.label
+
+    @property
+    def source(self) -> str:
+        return self.law.source
 
     @property
     def feedback(self) -> bool:
-        return bool(self.module.FEEDBACK)
+        return bool(self.law.feedback)
 
     @property
     def idealised(self) -> bool:
-        return bool(self.module.IDEALISED)
+        return bool(self.law.idealised)
+
+    @property
+    def internal(self) -> bool:
+        return bool(self.law.internal)
 
     @property
     def configurable(self) -> bool:
-        return bool(self.module.CONFIG)
+        return bool(self.law.configurable)
 
     @property
     def attribute(self) -> str:
@@ -70,15 +86,15 @@ class LawSpec:
 
     @property
     def states(self) -> tuple[str, ...]:
-        return tuple(self.module.STATES)
+        return tuple(self.law.states)
 
     @property
     def diagnostics(self) -> tuple[str, ...]:
-        return tuple(self.module.DIAGNOSTICS)
+        return tuple(self.law.diagnostics)
 
     @property
     def monitor(self) -> str | None:
-        return self.module.MONITOR
+        return self.law.monitor
 
     def display_label(self) -> str:
         """The label, marked when the law is an idealisation (every table shows it so)."""
@@ -88,9 +104,11 @@ class LawSpec:
         """Parameter values (config units) with derived defaults filled in."""
         params = params if params is not None else self.default_parameters(setup)
         values = dataclasses.asdict(params)
+        by_name = {p.name: p for p in self.law.parameters}
         for key, value in values.items():
             if value is None:
-                values[key] = float(self.module.derived_default(key, setup))
+                target = by_name[key].derived_from
+                values[key] = float(call(target, setup) if target else self.law.derived_default(key, setup))
         return values
 
     def default_parameters(self, setup):
@@ -99,27 +117,30 @@ class LawSpec:
             return getattr(setup.laws, self.attribute)
         return self.parameters()
 
+    def check(self, setup, rk4_stable: float):
+        """The law's own cross-field check of its resolved parameters: None, or (key, message)."""
+        check = self.law.check_parameters
+        return check(self.resolved(setup), setup, rk4_stable) if self.configurable and check else None
+
     def pack(self, setup, prm: np.ndarray, params=None) -> None:
         """Write the law's block (SI) and its generic flags into the parameter vector ``prm``."""
         values = self.resolved(setup, params)
-        if len(self.module.PARAMETERS) > ly.N_LAW_PARAM:
-            raise ValueError(f"law {self.name} has more than {ly.N_LAW_PARAM} parameters")
-        for i, p in enumerate(self.module.PARAMETERS):
+        for i, p in enumerate(self.law.parameters):
             prm[ly.P_LAW0 + i] = values[p.name] * p.si
         prm[ly.P_LAW_FEEDBACK] = 1.0 if self.feedback else 0.0
-        cycle = self.module.CYCLE_PARAMETER
+        cycle = self.law.cycle_parameter
         prm[ly.P_LAW_CYCLE] = values[cycle] if cycle else 0.0
 
 
-REGISTRY: dict[str, LawSpec] = {
-    m.NAME: LawSpec(m.NAME, i, m, _parameter_class(m)) for i, m in enumerate(LAWS)
-}
-#: laws a user may fly by name (``linear-bank`` is the reference designer's internal profile)
-USER_LAWS = tuple(name for name in REGISTRY if name != "linear-bank")
+REGISTRY: dict[str, LawSpec] = {law.name: LawSpec(law.name, i, law, _parameter_class(law)) for i, law in enumerate(LAWS)}
+#: laws a user may fly by name (an ``internal`` law, e.g. the reference designer's profile, is not one)
+USER_LAWS = tuple(name for name, s in REGISTRY.items() if not s.internal)
 #: laws with a config section
 CONFIG_LAWS = tuple(name for name, s in REGISTRY.items() if s.configurable)
 #: laws a campaign may fly
-CAMPAIGN_LAWS = tuple(name for name in USER_LAWS)
+CAMPAIGN_LAWS = USER_LAWS
+#: the laws flown when none are named (the built-in configuration's), in registry order
+DEFAULT_LAWS = tuple(name for name in USER_LAWS if REGISTRY[name].law.default_campaign)
 
 
 def get(name: str) -> LawSpec:
@@ -133,6 +154,19 @@ def get(name: str) -> LawSpec:
 def label(name: str) -> str:
     """Table label of a law (marked when it is an idealisation); the name itself if unknown."""
     return REGISTRY[name].display_label() if name in REGISTRY else name
+
+
+def constant_bank_law() -> LawSpec:
+    """The first registered law that can fly a constant bank (``Law.constant_bank``): the bounds and ``--bank-deg``."""
+    for s in REGISTRY.values():
+        if s.law.constant_bank is not None:
+            return s
+    raise LookupError("no registered law flies a constant bank")
+
+
+def tuned_laws(names) -> list[str]:
+    """Those of ``names`` that declare tuning knobs (``Law.tuning``), in their order."""
+    return [n for n in names if REGISTRY[n].law.tuning is not None]
 
 
 def _law_parameters_class() -> type:

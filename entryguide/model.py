@@ -13,16 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from entryguide.core import layout as ly
+from entryguide.fields import spec
+from entryguide.laws import DEFAULT_LAWS, LawParameters, get
 
 INF = math.inf
-
-
-def spec(default, lo=-INF, hi=INF, unit="-", lo_open=False, hi_open=False, doc="", choices=None):
-    """A dataclass field with its allowed range [lo, hi] (or open ends), unit and doc."""
-    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "unit": unit, "doc": doc, "choices": choices}
-    if isinstance(default, (list, tuple)):
-        return field(default_factory=lambda: tuple(default), metadata=meta)
-    return field(default=default, metadata=meta)
 
 
 DISTRIBUTIONS = ("uniform", "normal", "truncnormal")
@@ -311,7 +305,8 @@ class MonteCarlo:
     seed: int = spec(20190425, 0, 2**63 - 1, "-", doc="root seed")
     sampling: str = spec("random", choices=SAMPLING_PLANS,
                          doc="random, lhs (Latin hypercube), sobol, or saltelli (a design for Sobol indices)")
-    laws: tuple = spec(("nussbaum", "hgogl"), choices="laws", doc="laws to fly (names from the law registry)")
+    laws: tuple = spec(DEFAULT_LAWS, choices="laws", doc="laws to fly (names from the law registry; default: the laws "
+                       "whose specification says default_campaign, the paper's two)")
     observer_gain_eps: float = spec(0.425, 0.0, 1e4, "s", lo_open=True, doc="observer epsilon in campaigns")
     chunk_size: int = spec(50, 1, 100_000, "runs", doc="runs per worker task")
     trajectory_step_s: float = spec(1.0, 0.0, 100.0, "s", lo_open=True, doc="spacing of saved trajectories")
@@ -319,18 +314,12 @@ class MonteCarlo:
                                   "shared by the laws): the per-run floor of the miss; false skips them")
 
 
-def _law_parameters():
-    from entryguide.laws import LawParameters
-
-    return LawParameters()
-
-
 @dataclass(frozen=True)
 class Setup:
     """Everything one entry needs, except the reference profile (derived from it).
 
-    ``laws`` holds every law's parameters (one attribute per law, e.g.
-    ``setup.laws.nussbaum``; ``setup.nussbaum`` is the same object).
+    ``laws`` holds every configurable law's parameters (one attribute per law, its config
+    section; ``setup.<law>`` is the same object as ``setup.laws.<law>``).
     """
 
     planet: Planet = field(default_factory=Planet)
@@ -343,7 +332,7 @@ class Setup:
     guidance: Guidance = field(default_factory=Guidance)
     actuator: Actuator = field(default_factory=Actuator)
     lateral: Lateral = field(default_factory=Lateral)
-    laws: "LawParameters" = field(default_factory=_law_parameters)  # noqa: F821
+    laws: LawParameters = field(default_factory=LawParameters)
 
     def __getattr__(self, name):  # setup.nussbaum -> setup.laws.nussbaum
         laws = self.__dict__.get("laws")
@@ -355,17 +344,8 @@ class Setup:
         """A copy with some of law ``law``'s parameters changed (config units)."""
         from dataclasses import replace
 
-        from entryguide.laws import get
-
         attr = get(law).attribute
         return replace(self, laws=replace(self.laws, **{attr: replace(getattr(self.laws, attr), **changes)}))
-
-    def hgogl_gains(self) -> tuple[float, float]:
-        """(k1, k2) of HGOGL: by default alpha2/eps0^2 and alpha1/eps0 (Eq. 23's poles without x0)."""
-        from entryguide.laws import get
-
-        values = get("hgogl").resolved(self)
-        return values["k1_per_s2"], values["k2_per_s"]
 
 
 @dataclass(frozen=True)
@@ -384,14 +364,12 @@ class Config:
                      self.sensors))
 
 
-def parameter_vector(setup: Setup, law: str = "open-loop", factors: Factors = Factors(), params=None,
+def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), params=None,
                      ref_dt: float = 1.0) -> np.ndarray:
     """The kernels' SI parameter vector for ``law`` flown by ``setup`` against plant ``factors``.
 
     ``params``: the law's parameters (its dataclass); default: those of ``setup``.
     """
-    from entryguide.laws import get
-
     p = np.zeros(ly.N_PARAM)
     pl, ve, ta, sg, ob = setup.planet, setup.vehicle, setup.targets, setup.safeguards, setup.observer
     gu, ac, la = setup.guidance, setup.actuator, setup.lateral

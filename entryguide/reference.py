@@ -17,13 +17,15 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import least_squares
 
-from entryguide.config import ConfigError
+from entryguide.errors import ConfigError
 from entryguide.core import layout as ly
 from entryguide.core.atmosphere import gravity
 from entryguide.core.drag import control_gain_g0, drag_accel_f
 from entryguide.core.loop import fly
+from entryguide.core.laws import linear_bank
+from entryguide.laws import LawParameters
 from entryguide.laws import get as get_law
-from entryguide.model import Factors, Setup, initial_state, parameter_vector
+from entryguide.model import Actuator, Factors, Guidance, Lateral, Setup, initial_state, parameter_vector
 
 
 @dataclass(frozen=True)
@@ -72,14 +74,14 @@ class ReferenceDesignError(ConfigError):
 def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float, record: bool,
                 v_low_ms: float | None = None):
     e = setup.entry
-    law = get_law("linear-bank")
+    law = get_law(linear_bank.LAW.name)  # the reference designer's own (internal) law
     profile = law.parameters(
         v_high_ms=e.speed_kms * 1e3,
         v_low_ms=v_low_ms or setup.targets.speed_final_ms,
         bank_at_v_high_deg=bank_high_deg,
         bank_at_v_low_deg=bank_low_deg,
     )
-    prm = parameter_vector(setup, "linear-bank", Factors(), profile, ref_dt=dt)
+    prm = parameter_vector(setup, law.name, Factors(), profile, ref_dt=dt)
     out = np.zeros(ly.N_OUT)
     n_max = int(setup.targets.time_limit_s / dt) + 4 if record else 0
     traj = np.zeros((n_max, ly.N_RECORD))
@@ -177,3 +179,14 @@ def _build_reference_cached(setup: Setup) -> Reference:
             f"{REFERENCE_TOLERANCE_KM * 1e3:g} m (best miss: downrange {de:+.3f} km, altitude {ae:+.3f} km); "
             "check [entry], [targets], [vehicle] and [planet]")
     return Reference(ref_dt, tabulate(setup, grid, prm), hi, lo, de, ae, float(out[ly.O_T_FINAL]))
+
+
+def reference_final_bank_deg(setup: Setup) -> float:
+    """The bank of the reference trajectory at V_f, deg (a law's derived default, e.g. fnpeg's sigma_f).
+
+    The reference is designed for the nominal vehicle without guidance cycle, actuator,
+    reversals or law parameters; designing it for the set-up stripped of them lets every
+    variant of one set-up share a single design.
+    """
+    bare = replace(setup, guidance=Guidance(), actuator=Actuator(), lateral=Lateral(), laws=LawParameters())
+    return build_reference(bare).bank_low_deg

@@ -24,6 +24,7 @@ import pandas as pd
 
 from entryguide.dispersions import ATMOSPHERE_PROFILE, ATMOSPHERE_SEED, NOISE_SEED, dimensions
 from entryguide.model import DISPERSED
+from entryguide.stats import fmt
 
 OUTPUTS = {"downrange_error_km": "downrange", "altitude_error_km": "altitude", "crossrange_km": "crossrange"}
 N_BINS = 20
@@ -127,10 +128,6 @@ def analyse(folder: str | Path) -> pd.DataFrame:
     return table
 
 
-def _f(x, digits=3) -> str:
-    return "nan" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
-
-
 def markdown(table: pd.DataFrame) -> str:
     """The sensitivity table, ranked by the main index, per law and output."""
     lines = []
@@ -139,14 +136,14 @@ def markdown(table: pd.DataFrame) -> str:
             sub = sub.sort_values("total", ascending=False)
             lines.append(f"**{law}, {output} error** (Sobol indices, 95 % confidence half-widths)\n")
             lines.append("| input | first order | total |\n|---|---:|---:|")
-            lines.extend(f"| {r.input} | {_f(r.first_order)} +- {_f(r.first_order_ci95)} | {_f(r.total)} +- "
-                         f"{_f(r.total_ci95)} |" for r in sub.itertuples())
+            lines.extend(f"| {r.input} | {fmt(r.first_order, 3)} +- {fmt(r.first_order_ci95, 3)} | {fmt(r.total, 3)} +- "
+                         f"{fmt(r.total_ci95, 3)} |" for r in sub.itertuples())
         else:
             sub = sub.sort_values("correlation_ratio", ascending=False)
             lines.append(f"**{law}, {output} error** (standardised regression coefficients, linear R^2 "
-                         f"{_f(sub['linear_r2'].iloc[0])}; correlation ratios, bias-corrected, from quantile bins)\n")
+                         f"{fmt(sub['linear_r2'].iloc[0], 3)}; correlation ratios, bias-corrected, from quantile bins)\n")
             lines.append("| input | SRC | correlation ratio |\n|---|---:|---:|")
-            lines.extend(f"| {r.input} | {_f(r.src)} | {_f(r.correlation_ratio)} |" for r in sub.itertuples())
+            lines.extend(f"| {r.input} | {fmt(r.src, 3)} | {fmt(r.correlation_ratio, 3)} |" for r in sub.itertuples())
         not_ok = int(sub["runs_not_ok"].iloc[0]) if "runs_not_ok" in sub else 0
         if not_ok:
             lines.append(f"\n({not_ok} runs of {law} did not reach V_f; their terminal values are included.)")

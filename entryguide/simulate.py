@@ -23,31 +23,31 @@ NO_TABLE = np.zeros((1, 1))  # the law table of a law that has none
 
 
 def law_parameters(setup: Setup, law: str, bank_deg: float | None = None):
-    """The parameters ``law`` flies with: the setup's; for open-loop, the constant ``bank_deg`` or the reference bank."""
+    """The parameters ``law`` flies with: the setup's; with ``bank_deg`` (deg), those that make a law declaring
+    ``constant_bank`` fly that constant bank."""
     spec = law_registry.get(law)
-    if law == "open-loop":
-        return spec.parameters(mode=1.0 if bank_deg is None else 0.0, bank_deg=bank_deg or 0.0)
+    if bank_deg is not None:
+        if spec.law.constant_bank is None:
+            raise ValueError(f"law {law!r} cannot fly a constant bank")
+        return spec.parameters(**spec.law.constant_bank(bank_deg))
     return spec.default_parameters(setup)
 
 
 def law_table(setup: Setup, law: str, reference: Reference | None) -> np.ndarray:
     """The law's own table (e.g. a velocity-indexed reference), or a (1, 1) placeholder.
 
-    Built by the Python function the law module names in ``TABLE_BUILDER``
+    Built by the Python function the law's specification names in ``table_builder``
     ("package.module:function", called as ``function(setup)``; the reference it may use is
     ``build_reference(setup)``), cached per set-up.
     """
-    if getattr(law_registry.get(law).module, "TABLE_BUILDER", None) is None:
+    if law_registry.get(law).law.table_builder is None:
         return NO_TABLE
     return _law_table_cached(setup, law)
 
 
 @lru_cache(maxsize=16)
 def _law_table_cached(setup: Setup, law: str) -> np.ndarray:
-    import importlib
-
-    module_name, function = law_registry.get(law).module.TABLE_BUILDER.split(":")
-    table = getattr(importlib.import_module(module_name), function)(setup)
+    table = law_registry.call(law_registry.get(law).law.table_builder, setup)
     return np.ascontiguousarray(table, dtype=float).reshape(np.shape(table)[0], -1)
 
 
@@ -192,14 +192,14 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
               model=None) -> Flight:
     """Fly one entry with ``law`` (a registered law's name) against dispersed ``factors``.
 
-    ``bank_deg`` with "open-loop" flies a constant bank, else the reference bank
-    history.  ``record_step_s`` (s) records a trajectory at that spacing.  ``draws``
+    ``bank_deg`` (deg) flies that constant bank with a law that declares ``constant_bank``
+    (no reference is designed for it).  ``record_step_s`` (s) records a trajectory at that spacing.  ``draws``
     (a mapping or one-row table of a campaign's draw columns) and ``model`` (its
     DispersionModel) fly one run of a campaign exactly; they override ``factors``.
     """
     params = law_parameters(setup, law, bank_deg)
     spec = law_registry.get(law)
-    if law == "open-loop" and bank_deg is not None:  # a constant bank needs no reference (nor a feasible one)
+    if bank_deg is not None:  # a constant bank needs no reference (nor a feasible one)
         ref = None
         ref_table, ref_dt = np.zeros((2, ly.N_REF)), 1.0
     else:
@@ -239,7 +239,7 @@ def fly_many(setup: Setup, law: str, draws, reference: Reference, record_step_s:
     ``draws``: a draws table (:func:`entryguide.dispersions.sample_draws`; its value columns
     are applied) or an (n, 4) matrix of mass, density, C_L, C_D factors; ``model``: the
     campaign's :class:`~entryguide.dispersions.DispersionModel` (atmosphere shape, sensor noise);
-    ``bank_deg`` with "open-loop" flies that constant bank (deg), as in :func:`fly_entry`.
+    ``bank_deg`` flies that constant bank (deg), as in :func:`fly_entry`.
     Returns (out (n, N_OUT), trajectories (n, m, N_RECORD), recorded row counts (n,)).
     """
     from entryguide.dispersions import run_parameters
@@ -265,12 +265,14 @@ def compile_kernels(setup: Setup | None = None) -> None:
     """Compile (or load from the cache) every kernel a campaign and its report fly.
 
     Every law is compiled into the one loop, so one flight of ``fly`` and one of
-    ``fly_batch`` bring in everything (the reference designer's open-loop flights too).
+    ``fly_batch`` (of any law: the first default one) bring in everything (the reference
+    designer's flights too).
     """
     setup = setup or Setup()
     reference = build_reference(setup)
-    fly_entry(setup, "hgogl", reference=reference, record_step_s=setup.numerics.record_step_s)
-    fly_many(setup, "hgogl", np.ones((1, 4)), reference)
+    law = law_registry.DEFAULT_LAWS[0]
+    fly_entry(setup, law, reference=reference, record_step_s=setup.numerics.record_step_s)
+    fly_many(setup, law, np.ones((1, 4)), reference)
 
 
 def kernel_ms_per_run(setup: Setup, law: str, draws, reference: Reference, repeat: int = 3,

@@ -1,6 +1,8 @@
 """Summary statistics of a campaign, in the paper's Table 3 layout plus percentiles and status counts."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
@@ -111,8 +113,9 @@ def summary_of_batches(batches, laws: list[str], columns: list[str]) -> pd.DataF
     return pd.DataFrame(rows)
 
 
-def _fmt(x: float) -> str:
-    return "nan" if not np.isfinite(x) else f"{x:.4f}"
+def fmt(x: float, digits: int = 4) -> str:
+    """A number with ``digits`` decimals; "nan" for None or a non-finite value (every table's formatter)."""
+    return "nan" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
 
 
 def table3_markdown(summary: pd.DataFrame, quantities: dict[str, str] = QUANTITIES) -> str:
@@ -126,7 +129,7 @@ def table3_markdown(summary: pd.DataFrame, quantities: dict[str, str] = QUANTITI
         for q in quantities:
             for law in laws:
                 row = summary[(summary["law"] == law) & (summary["quantity"] == q)].iloc[0]
-                cells.append(_fmt(row[key]))
+                cells.append(fmt(row[key]))
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -153,8 +156,8 @@ def bounds_markdown(summary: pd.DataFrame) -> str:
              "mean | std | unreachable draws |", "|---|" + "---:|" * 6]
     for law in laws:
         ex, res = _row(summary, law, "downrange_excess_km"), _row(summary, law, "altitude_residual_km")
-        lines.append(f"| {law_heading(law)} | {_fmt(ex['median'])} | {_fmt(ex['p90'])} | {_fmt(ex['p99'])} | {_fmt(res['mean'])} | "
-                     f"{_fmt(res['std'])} | {ex['unreachable_share'] * 100:.1f} % |")
+        lines.append(f"| {law_heading(law)} | {fmt(ex['median'])} | {fmt(ex['p90'])} | {fmt(ex['p99'])} | {fmt(res['mean'])} | "
+                     f"{fmt(res['std'])} | {ex['unreachable_share'] * 100:.1f} % |")
     return "\n".join(lines)
 
 
@@ -191,8 +194,8 @@ def _per_law_text(summary: pd.DataFrame, laws: list[str]) -> list[str]:
     for law in laws:
         dr, adr = _row(summary, law, "downrange_error_km"), _row(summary, law, "abs_downrange_error_km")
         al, aal = _row(summary, law, "altitude_error_km"), _row(summary, law, "abs_altitude_error_km")
-        lines.append(f"{law_heading(law):24}{_fmt(dr['mean']):>16}{_fmt(dr['std']):>9}{_fmt(adr['p99']):>10}"
-                     f"{_fmt(al['mean']):>16}{_fmt(al['std']):>9}{_fmt(aal['p99']):>10}")
+        lines.append(f"{law_heading(law):24}{fmt(dr['mean']):>16}{fmt(dr['std']):>9}{fmt(adr['p99']):>10}"
+                     f"{fmt(al['mean']):>16}{fmt(al['std']):>9}{fmt(aal['p99']):>10}")
     return lines
 
 
@@ -211,7 +214,7 @@ def terminal_text(summary: pd.DataFrame) -> str:
         for q in QUANTITIES:
             for law in laws:
                 row = summary[(summary["law"] == law) & (summary["quantity"] == q)].iloc[0]
-                cells += f"{_fmt(row[key]):>{w}}"
+                cells += f"{fmt(row[key]):>{w}}"
         lines.append(f"{label:20}{cells}")
     return "\n".join(lines + _status_and_bound_lines(summary, laws))
 
@@ -225,13 +228,46 @@ def _status_and_bound_lines(summary: pd.DataFrame, laws: list[str]) -> list[str]
     if "downrange_excess_km" in set(summary["quantity"]):
         for law in laws:
             ex, res = _row(summary, law, "downrange_excess_km"), _row(summary, law, "altitude_residual_km")
-            lines.append(f"{law}: downrange miss beyond the bound median {_fmt(ex['median'])}, p90 {_fmt(ex['p90'])}, "
-                         f"p99 {_fmt(ex['p99'])} km; altitude error minus floor mean {_fmt(res['mean'])}, "
-                         f"std {_fmt(res['std'])} km; {ex['unreachable_share'] * 100:.1f} % of draws cannot reach "
+            lines.append(f"{law}: downrange miss beyond the bound median {fmt(ex['median'])}, p90 {fmt(ex['p90'])}, "
+                         f"p99 {fmt(ex['p99'])} km; altitude error minus floor mean {fmt(res['mean'])}, "
+                         f"std {fmt(res['std'])} km; {ex['unreachable_share'] * 100:.1f} % of draws cannot reach "
                          "the target downrange")
     if "abs_crossrange_km" in set(summary["quantity"]):
         for law in laws:
             xr, rev = _row(summary, law, "abs_crossrange_km"), _row(summary, law, "reversals")
-            lines.append(f"{law}: |crossrange| at V_f median {_fmt(xr['median'])}, p99 {_fmt(xr['p99'])} km; "
+            lines.append(f"{law}: |crossrange| at V_f median {fmt(xr['median'])}, p99 {fmt(xr['p99'])} km; "
                          f"bank reversals median {rev['median']:.0f}, max {rev['max']:.0f}")
     return lines
+
+
+def _pairs(laws: list[str], against: str | None) -> list[tuple[str, str]]:
+    if against is not None:
+        return [(against, law) for law in laws if law != against]
+    return [(a, b) for i, a in enumerate(laws) for b in laws[i + 1:]]
+
+
+def paired_differences(runs: pd.DataFrame, laws: list[str], against: str | None = None) -> list[dict]:
+    """Paired differences (same draws) between every pair of laws (or each law against ``against``),
+    with 95 % t intervals.  Only runs where both laws reached V_f are paired.
+    """
+    from scipy import stats
+
+    out = []
+    for a, b in _pairs(laws, against):
+        ra = runs[runs["law"] == a].set_index("run")
+        rb = runs[runs["law"] == b].set_index("run")
+        both = ra.index[(ra["status"] == "ok") & (rb.loc[ra.index, "status"] == "ok")]
+        for q in QUANTITIES:
+            for absolute in (False, True):
+                xa = ra.loc[both, q].to_numpy()
+                xb = rb.loc[both, q].to_numpy()
+                if absolute:
+                    xa, xb = np.abs(xa), np.abs(xb)
+                d = xa - xb
+                n = len(d)
+                mean = float(d.mean()) if n else math.nan
+                half = float(stats.t.ppf(0.975, n - 1) * d.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+                out.append({"a": a, "b": b, "quantity": q, "absolute": absolute, "n": n, "mean": mean,
+                            "ci_low": mean - half, "ci_high": mean + half,
+                            "a_better": float(np.mean(np.abs(xa) < np.abs(xb))) if n else math.nan})
+    return out

@@ -44,19 +44,14 @@ import pandas as pd
 
 from entryguide.config import RK4_STABLE, ConfigError, build_dataclass, validate_setup
 from entryguide.model import Config, Setup
-from entryguide.stats import ABS_QUANTITIES, QUANTITIES
+from entryguide.stats import fmt
 from entryguide.variants import Variant, fly_variant_nominals, fly_variants, load_variants, same_runs, store_variants
 
 TUNING = "tuning"  #: variants/tuning.parquet (the tuned gains on the campaign's draws) and variants/tuning.json
-TUNED_LAWS = ("nussbaum", "hgogl")
 TUNING_RUNS = 200  #: runs of the tuning draws (at most the campaign's own)
 OBJECTIVE = "p95_abs_downrange_error_km"
 OBJECTIVE_TEXT = ("the 95th percentile of |downrange error| over the tuning draws, a candidate that loses a run "
                   "(status not `ok`) being infeasible")
-#: a law's gains as the multipliers (m, r) set them, and how to say so
-GAINS_TEXT = {"hgogl": "k1 = m^2 k1_0, k2 = m r k2_0 (bandwidth x m, damping ratio x r)",
-              "nussbaum": "eps0 = eps0_0 / m, k = r k_0 (bandwidth x m, Eq. 24 gain k x r)"}
-SECOND_NAME = {"hgogl": "damping ratio", "nussbaum": "gain k"}
 
 
 @dataclass(frozen=True)
@@ -110,31 +105,33 @@ class Candidate:
         return describe_gains(self.law, self.params)
 
 
+def knobs(law: str):
+    """The law's tuning knobs (``Law.tuning``); ConfigError for a law that declares none."""
+    from entryguide.laws import get, tuned_laws, USER_LAWS
+
+    spec = get(law)
+    if spec.law.tuning is None:
+        raise ConfigError("--law", f"no gains to tune for law {law!r}; tunable laws: {', '.join(tuned_laws(USER_LAWS))}")
+    return spec.law.tuning
+
+
 def describe_gains(law: str, params: dict) -> str:
-    if law == "hgogl":
-        return f"k1 {params['k1_per_s2']:.4g} 1/s^2, k2 {params['k2_per_s']:.4g} 1/s"
-    return f"eps0 {params['eps0']:.4g} s, k {params['k']:.4g} 1/s"
+    """The law's gains ``params`` as text."""
+    return knobs(law).describe(params)
 
 
 def gains(law: str, setup: Setup, m: float, r: float) -> dict:
     """The parameters of ``law`` at grid point (m, r) around the gains of ``setup`` (config units)."""
-    if law == "hgogl":
-        k1, k2 = setup.hgogl_gains()
-        return {"k1_per_s2": m * m * k1, "k2_per_s": m * r * k2}
-    if law == "nussbaum":
-        n = setup.laws.nussbaum
-        return {"eps0": n.eps0 / m, "k": r * n.k}
-    raise ValueError(f"no gains to tune for law {law!r}; tuned laws: {', '.join(TUNED_LAWS)}")
+    from entryguide.laws import get
+
+    return knobs(law).gains(get(law).resolved(setup), m, r)
 
 
 def drag_error_poles(law: str, setup: Setup) -> np.ndarray:
-    """Poles of the ideal drag-error dynamics the law's gains place (1/s): HGOGL s^2 + k2 s + k1, the paper's
-    law s^3 + alpha1/eps0 s^2 + alpha2/eps0^2 s + alpha3/eps0^3 (Eq. 23)."""
-    if law == "hgogl":
-        k1, k2 = setup.hgogl_gains()
-        return np.roots([1.0, k2, k1])
-    n = setup.laws.nussbaum
-    return np.roots([1.0, n.alpha1 / n.eps0, n.alpha2 / n.eps0**2, n.alpha3 / n.eps0**3])
+    """Poles of the ideal drag-error dynamics the law's gains place in ``setup`` (1/s; ``Law.tuning.poles``)."""
+    from entryguide.laws import get
+
+    return np.asarray(knobs(law).poles(get(law).resolved(setup)))
 
 
 def _others_pinned(base: Setup, law: str) -> Setup:
@@ -251,7 +248,7 @@ class TuningResult:
         if c.bandwidth_factor in (min(self.grid.bandwidth), max(self.grid.bandwidth)):
             edges.append("bandwidth")
         if c.second_factor in (min(self.grid.second), max(self.grid.second)):
-            edges.append(SECOND_NAME[law])
+            edges.append(knobs(law).second_name)
         return edges
 
     @property
@@ -290,8 +287,8 @@ def tuning_config(config: Config, runs: int | None = None, seed: int | None = No
     return plan_with(config, runs, seed).config
 
 
-def tune(config: Config, runs: int | None = None, seed: int | None = None, grid: str = "default", workers: int = 1,
-         laws=TUNED_LAWS) -> TuningResult:
+def tune(config: Config, laws, runs: int | None = None, seed: int | None = None, grid: str = "default",
+         workers: int = 1) -> TuningResult:
     """Search every law's grid on the tuning draws of ``config`` (the evaluation campaign); nothing of the
     evaluation draws is used.  The same for any number of ``workers``."""
     from entryguide.campaign import campaign_inputs
@@ -318,7 +315,7 @@ def tuned_variants(result: TuningResult) -> list[Variant]:
     return out
 
 
-def default_variants(laws=TUNED_LAWS) -> list[Variant]:
+def default_variants(laws) -> list[Variant]:
     """Each law at the configured gains (what the campaign itself flies)."""
     from entryguide.laws import label
 
@@ -334,13 +331,13 @@ def fly_on_campaign(config: Config, variants: list[Variant], workers: int = 1):
         fly_variant_nominals(variants, config.setup, reference)
 
 
-def store_tuning(folder: Path, config: Config, fingerprint: str, workers: int = 1, echo=None) -> TuningResult:
-    """Tune both laws on the tuning draws, fly the tuned gains on the campaign's draws, store both in
+def store_tuning(folder: Path, config: Config, fingerprint: str, laws, workers: int = 1, echo=None) -> TuningResult:
+    """Tune ``laws`` on the tuning draws, fly the tuned gains on the campaign's draws, store both in
     folder/variants/ (``tuning.json``: the search; ``tuning.parquet``: the flown rows)."""
     from entryguide.io import write_json
     from entryguide.variants import variants_path
 
-    result = tune(config, workers=workers)
+    result = tune(config, laws, workers=workers)
     if echo is not None:
         echo(search_text(result))
     variants = tuned_variants(result)
@@ -363,93 +360,12 @@ def load_tuning(folder: Path):
     return (TuningResult.from_dict(record), *stored)
 
 
-# ------------------------------------------------------------- comparison ----
-
-def comparison(default_rows: pd.DataFrame, tuned_rows: pd.DataFrame) -> dict:
-    """Table 3 statistics of both laws at default and tuned gains, and their paired differences.
-
-    Each frame holds rows of the same draws with ``law``, ``run``, ``status`` and the errors.
-    """
-    from entryguide.report import paired_differences
-    from entryguide.stats import describe
-
-    out = {}
-    for setting, rows in (("default", default_rows), ("tuned", tuned_rows)):
-        laws = {}
-        for law in TUNED_LAWS:
-            sub = rows[rows["law"] == law]
-            ok = sub[sub["status"] == "ok"]
-            laws[law] = {"runs": len(sub), "ok": len(ok),
-                         **{q: describe(ok[q].to_numpy()) for q in QUANTITIES},
-                         **{a: describe(np.abs(ok[a[len("abs_"):]].to_numpy())) for a in ABS_QUANTITIES}}
-        pairs = {}
-        for a, b in (("nussbaum", "hgogl"), ("hgogl", "nussbaum")):
-            for d in paired_differences(rows, [a, b]):
-                pairs[(a, d["quantity"], d["absolute"])] = d
-        out[setting] = {"laws": laws, "pairs": pairs}
-    return out
-
-
-def ordering(cmp: dict, setting: str) -> str:
-    """"holds", "is reversed" or "is not resolved": the paper's law against HGOGL in downrange at ``setting``.
-
-    Holds: smaller downrange std and a paired mean |downrange error| difference whose 95 % interval is below
-    0; reversed: the opposite; otherwise not resolved.
-    """
-    s = cmp[setting]
-    dn = s["laws"]["nussbaum"]["downrange_error_km"]["std"]
-    dh = s["laws"]["hgogl"]["downrange_error_km"]["std"]
-    p = s["pairs"][("nussbaum", "downrange_error_km", True)]
-    if dn < dh and p["ci_high"] < 0:
-        return "holds"
-    if dn > dh and p["ci_low"] > 0:
-        return "is reversed"
-    return "is not resolved"
-
-
-def verdict(cmp: dict) -> str:
-    """One sentence, from the numbers: does the paper's ordering in downrange survive equal tuning?"""
-    t, d = cmp["tuned"], cmp["default"]
-    std = {s: (cmp[s]["laws"]["nussbaum"]["downrange_error_km"]["std"],
-               cmp[s]["laws"]["hgogl"]["downrange_error_km"]["std"]) for s in ("default", "tuned")}
-    p = t["pairs"][("nussbaum", "downrange_error_km", True)]
-    p0 = d["pairs"][("nussbaum", "downrange_error_km", True)]
-    return (f"With both laws tuned the same way, the paper's ordering (its law beats HGOGL in downrange) "
-            f"{ordering(cmp, 'tuned')} (at the default gains it {ordering(cmp, 'default')}): downrange std "
-            f"{std['tuned'][0]:.2f} km against HGOGL's {std['tuned'][1]:.2f} km (default gains "
-            f"{std['default'][0]:.2f} against {std['default'][1]:.2f} km), the paper's law has the smaller "
-            f"|downrange error| in {p['a_better'] * 100:.1f} % of the paired runs (default gains "
-            f"{p0['a_better'] * 100:.1f} %) and a mean |downrange error| difference of {p['mean']:+.2f} km, "
-            f"95 % CI [{p['ci_low']:+.2f}, {p['ci_high']:+.2f}] km.")
-
-
-def _f(x: float, digits: int = 4) -> str:
-    return "nan" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
-
-
-def side_by_side_rows(cmp: dict) -> list[list[str]]:
-    """Table 3 at default and at tuned gains, one column per (law, setting)."""
-    from entryguide.stats import STATISTICS
-
-    cols = [(law, s) for s in ("default", "tuned") for law in TUNED_LAWS]
-    rows = [["Statistic (runs with status `ok`, km)"] + [f"{law}, {s} gains" for law, s in cols]]
-    labels = {**QUANTITIES, **ABS_QUANTITIES}
-    for q in ("downrange_error_km", "abs_downrange_error_km", "altitude_error_km", "abs_altitude_error_km"):
-        for key in ("min", "max", "mean", "std"):
-            rows.append([f"{labels[q]}: {STATISTICS[key]}"] + [_f(cmp[s]["laws"][law][q][key]) for law, s in cols])
-    rows.append(["runs ok"] + [f"{cmp[s]['laws'][law]['ok']}/{cmp[s]['laws'][law]['runs']}" for law, s in cols])
-    for q in QUANTITIES:
-        rows.append([f"smaller {labels['abs_' + q].lower().replace(' (km)', '')} than the other law (share of "
-                     "paired runs)"] + [_f(cmp[s]["pairs"][(law, q, True)]["a_better"], 3) for law, s in cols])
-    return rows
-
-
 def candidate_table(result: TuningResult, law: str) -> list[list[str]]:
     """The objective of every candidate of ``law`` (km), rows m, columns r; "lost n" or "rejected" otherwise."""
     grid = result.grid
     by = {(c.bandwidth_factor, c.second_factor): c for c in result.of(law)}
     chosen = result.chosen(law)
-    rows = [[f"{law}: bandwidth m (rows), {SECOND_NAME[law]} r (columns)"] + [f"r = {r:.3g}" for r in grid.second]]
+    rows = [[f"{law}: bandwidth m (rows), {knobs(law).second_name} r (columns)"] + [f"r = {r:.3g}" for r in grid.second]]
     for m in grid.bandwidth:
         row = [f"m = {m:.3g}"]
         for r in grid.second:
@@ -459,7 +375,7 @@ def candidate_table(result: TuningResult, law: str) -> list[list[str]]:
             elif c.n_lost:
                 cell = f"lost {c.n_lost}"
             else:
-                cell = _f(c.objective_km, 2)
+                cell = fmt(c.objective_km, 2)
             tags = [t for t, yes in (("tuned", c is chosen), ("default", c.is_default)) if yes]
             row.append(cell + (f" ({', '.join(tags)})" if tags else ""))
         rows.append(row)
@@ -479,12 +395,12 @@ def gains_rows(result: TuningResult, nominal: dict | None = None) -> list[list[s
         edge = result.on_edge(law)
         point = "-" if c is None else (f"m = {c.bandwidth_factor:.3g}, r = {c.second_factor:.3g}"
                                        + (f" (edge of the grid in {' and '.join(edge)})" if edge else ""))
-        row = [law, GAINS_TEXT[law], d.describe(), "none feasible" if c is None else c.describe(), point,
-               _f(d.objective_km, 2) + ("" if d.feasible else f" ({d.n_lost} runs lost)"),
-               "-" if c is None else _f(c.objective_km, 2), f"{sum(x.feasible for x in cands)} / {len(cands)}"]
+        row = [law, knobs(law).text, d.describe(), "none feasible" if c is None else c.describe(), point,
+               fmt(d.objective_km, 2) + ("" if d.feasible else f" ({d.n_lost} runs lost)"),
+               "-" if c is None else fmt(c.objective_km, 2), f"{sum(x.feasible for x in cands)} / {len(cands)}"]
         if nominal is not None:
             nom = nominal.get(f"tuned_{law}")
-            row.append("-" if nom is None else (_f(nom["downrange_error_km"] * 1e3, 1) if nom["status"] == "ok"
+            row.append("-" if nom is None else (fmt(nom["downrange_error_km"] * 1e3, 1) if nom["status"] == "ok"
                                                 else nom["status"]))
         rows.append(row)
     return rows
@@ -499,71 +415,3 @@ def search_text(result: TuningResult) -> str:
         tuned = "no feasible candidate" if c is None else f"{c.describe()} ({c.objective_km:.2f} km)"
         lines.append(f"  {law}: default {d.describe()} ({d.objective_km:.2f} km) -> tuned {tuned}")
     return "\n".join(lines)
-
-
-def procedure_text(result: TuningResult) -> str:
-    n = {law: len(result.of(law)) for law in result.laws}
-    return (f"Both laws' gains were searched the same way (`entryguide.tuning`, rerun with `python "
-            f"scripts/tune_gains.py`) on {result.runs} tuning draws of seed {result.seed} (sampling "
-            f"`{result.sampling}`), not on the evaluation draws of this campaign (seed {result.evaluation_seed}); the "
-            f"objective is {OBJECTIVE_TEXT}. The {result.grid_name} grid is the same for both laws ("
-            f"{' and '.join(f'{v} candidates of {k}' for k, v in n.items())}): {result.grid.describe()}, around the "
-            "drag-error poles the two laws share by default. A candidate is rejected unflown when its set-up fails the "
-            "configuration checks (ranges, Hurwitz, RK4 stability of k + cap and of its drag-error poles). The "
-            "ordering *holds* when the paper's law has the smaller downrange std and the paired mean |downrange "
-            "error| difference has its 95 % interval below 0, is *reversed* in the opposite case, otherwise it is "
-            "*not resolved*.")
-
-
-def tuned_claim(folder: Path, plan, runs: pd.DataFrame) -> tuple[str, str, str] | None:
-    """The claims-table row (claim, verdict, measured) for the comparison at equal tuning, or None if not flown."""
-    stored = load_tuning(folder) if set(TUNED_LAWS) <= set(plan.laws) else None
-    if stored is None:
-        return None
-    flown = stored[1]
-    tuned = flown[flown["variant"].str.startswith("tuned_")]
-    if set(tuned["law"]) != set(TUNED_LAWS):
-        return None
-    cmp = comparison(same_runs(runs[runs["law"].isin(TUNED_LAWS)], tuned), tuned)  # the same draws
-    p = cmp["tuned"]["pairs"][("nussbaum", "downrange_error_km", True)]
-    std = [cmp["tuned"]["laws"][law]["downrange_error_km"]["std"] for law in TUNED_LAWS]
-    verdicts = {"holds": "confirmed", "is reversed": "refuted", "is not resolved": "not resolved"}
-    return ("The proposed law beats HGOGL in downrange because of the law, not of its gains (Sec. 5)",
-            verdicts[ordering(cmp, "tuned")] + " at equal tuning",
-            f"both laws tuned on other draws: downrange std {std[0]:.2f} km against {std[1]:.2f} km; smaller "
-            f"|downrange error| in {p['a_better'] * 100:.1f} % of the paired runs")
-
-
-def tuning_blocks(folder: Path, plan, runs: pd.DataFrame) -> list:
-    """The report's section "Equal tuning": what was searched, the tuned gains, Table 3 at default and tuned gains
-    side by side, and one computed sentence on the paper's ordering.  Flies nothing."""
-    from entryguide.report import Block
-
-    if not set(TUNED_LAWS) <= set(plan.laws):
-        return []
-    b = [Block("h2", "Equal tuning: the comparison at other gains")]
-    stored = load_tuning(folder)
-    if stored is None:
-        b.append(Block("p", f"Not flown for this folder; `entryguide report {folder} --fly-nominal` flies it."))
-        return b
-    result, flown, _, nominal, fingerprint = stored
-    n_flown = flown["run"].nunique()
-    on = f"the first {n_flown} of this campaign's {plan.runs} draws" if n_flown < plan.runs else "this campaign's draws"
-    b.append(Block("p", procedure_text(result) + f" The tuned gains are then flown on {on}; the "
-                        "default columns are the campaign's own runs of the same draws." + ("" if fingerprint == plan.fingerprint else
-                                                                         " (This search was flown for another plan "
-                                                                         "of this folder.)")))
-    b.append(Block("table", rows=gains_rows(result, nominal)))
-    b.append(Block("p", "The objective of every candidate on the tuning draws (km; *lost n*: n runs not `ok`, "
-                        "*rejected*: not flown):"))
-    for law in result.laws:
-        b.append(Block("table", rows=candidate_table(result, law)))
-    tuned = flown[flown["variant"].str.startswith("tuned_")]
-    if set(tuned["law"]) != set(TUNED_LAWS):
-        b.append(Block("p", "A law has no feasible candidate: the ordering at equal tuning is not judged."))
-        return b
-    cmp = comparison(same_runs(runs[runs["law"].isin(TUNED_LAWS)], tuned), tuned)  # the same draws
-    b.append(Block("p", "Table 3 on this campaign's draws, at the default and at the tuned gains:"))
-    b.append(Block("table", rows=side_by_side_rows(cmp)))
-    b.append(Block("p", verdict(cmp)))
-    return b

@@ -4,10 +4,9 @@ A :class:`Variant` names a law and the changes to the campaign's set-up it flies
 field -> value, applied with ``dataclasses.replace``, so a variant is plain data that a report can
 print and a file can store).  :func:`fly_variants` flies a list of them on the same draws (in
 chunks, optionally on worker processes; results do not depend on the number of workers) and
-:func:`variant_summary` condenses each to one table row.  ``compare-laws`` flies
-:func:`ablation_variants` and stores them in ``<folder>/variants/ablation.parquet``; ``report``
-reads them back and flies nothing.  Other variant sets (tuned gains, for example) reuse the same
-functions under another name.
+:func:`variant_summary` condenses each to one table row.  A study's extras (an ablation, tuned gains)
+and the ideal loop store theirs in ``<folder>/variants/<name>.parquet``; ``report`` reads them back
+and flies nothing.
 """
 from __future__ import annotations
 
@@ -19,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from entryguide.model import Safeguards, Setup
+from entryguide.laws import get as get_law
+from entryguide.model import Setup
 from entryguide.reference import Reference
 
 VARIANTS_DIR = "variants"
@@ -35,7 +35,7 @@ class Variant:
 
     key: str  #: short identifier (for look-ups)
     name: str  #: row label
-    law: str  #: "nussbaum" or "hgogl"
+    law: str  #: a registered law's name
     changes: dict = field(default_factory=dict)  #: {section: {field: value}} applied to the set-up
     note: str = ""  #: how to say the changes, if not field by field
 
@@ -57,32 +57,6 @@ class Variant:
             return self.note
         items = [f"{s}.{k} = {v!r}" for s, values in self.changes.items() for k, v in values.items()]
         return "; ".join(items) if items else "-"
-
-
-def ablation_variants(setup: Setup) -> list[Variant]:
-    """The paper's law with its parts removed or changed one at a time, and HGOGL (same draws).
-
-    alpha3 = 0 removes the integral term of Eq. (23) (g* is then HGOGL's demand); gamma_x = 0 keeps
-    X = 0, so N(X) = 1 all flight long; the damping-gain cap at 1.0 and 3.0 1/s beside the default.
-    """
-    cap = setup.safeguards.damping_gain_cap_per_s
-    k = setup.nussbaum.k
-    literal = dataclasses.asdict(Safeguards.paper_literal())
-    return [
-        Variant("default", f"paper's law, default safeguards (cap {cap:g} 1/s, dg*/dt filter)", "nussbaum"),
-        Variant("no_integral", "without the integral term (alpha3 = 0)", "nussbaum", {"nussbaum": {"alpha3": 0.0}}),
-        Variant("unit_nussbaum", "Nussbaum gain replaced by 1 (gamma_x = 0)", "nussbaum",
-                {"nussbaum": {"gamma_x": 0.0}}),
-        Variant("cap_1", "damping-gain cap 1.0 1/s", "nussbaum", {"safeguards": {"damping_gain_cap_per_s": 1.0}}),
-        Variant("cap_3", "damping-gain cap 3.0 1/s", "nussbaum", {"safeguards": {"damping_gain_cap_per_s": 3.0}}),
-        Variant("larger_k", f"no damping term (cap 1e-9 1/s), k = {k + cap:g} 1/s", "nussbaum",
-                {"safeguards": {"damping_gain_cap_per_s": 1e-9}, "nussbaum": {"k": k + cap}}),
-        Variant("analytic", "dg*/dt by the chain rule (gstar_rate = analytic)", "nussbaum",
-                {"safeguards": {"gstar_rate": "analytic"}}),
-        Variant("paper_literal", "paper-literal: every safeguard off, dg*/dt by the chain rule", "nussbaum",
-                {"safeguards": literal}, 'safeguards.preset = "paper-literal"'),
-        Variant("hgogl", "HGOGL", "hgogl"),
-    ]
 
 
 def _fly_task(_context, task):
@@ -151,7 +125,7 @@ def fly_variant_nominals(variants: list[Variant], base: Setup, reference: Refere
 
 def variant_summary(flown: pd.DataFrame, variants: list[Variant], runs: pd.DataFrame | None = None) -> list[dict]:
     """One row per variant: status count, downrange and altitude mean and std, mean saturation time,
-    max |X| (statistics over runs with status ok); with the campaign's ``runs`` (bounds columns), the
+    the largest value of its law's monitor column (``Law.monitor``; statistics over runs with status ok); with the campaign's ``runs`` (bounds columns), the
     downrange miss beyond the bound (median, p99) and the altitude residual over the floor (std)."""
     bounds = None
     if runs is not None and "downrange_bound_km" in runs.columns:
@@ -164,7 +138,7 @@ def variant_summary(flown: pd.DataFrame, variants: list[Variant], runs: pd.DataF
         row = {"key": v.key, "variant": v.name, "law": v.law, "changes": v.describe(), "runs": len(sub), "ok": len(ok),
                "downrange_mean_km": _mean(dr), "downrange_std_km": _std(dr), "altitude_mean_km": _mean(alt),
                "altitude_std_km": _std(alt), "saturation_time_mean_s": _mean(ok["saturation_time_s"].to_numpy()),
-               "max_abs_nussbaum_x": _column_max(sub, "max_abs_nussbaum_x")}
+               "monitor_max": _column_max(sub, get_law(v.law).monitor)}
         if bounds is not None:
             b = bounds.loc[ok["run"]]
             excess = np.abs(dr) - np.abs(b["downrange_bound_km"].to_numpy())
@@ -177,7 +151,7 @@ def variant_summary(flown: pd.DataFrame, variants: list[Variant], runs: pd.DataF
 
 def _column_max(df: pd.DataFrame, column: str) -> float:
     """Largest value of a column that only some laws report (nan where absent)."""
-    return float(df[column].max()) if column in df.columns and df[column].notna().any() else math.nan
+    return float(df[column].max()) if column and column in df.columns and df[column].notna().any() else math.nan
 
 
 def _mean(x: np.ndarray) -> float:

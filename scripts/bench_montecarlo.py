@@ -41,7 +41,7 @@ from pathlib import Path
 def scipy_baseline(n_runs: int) -> None:
     """Child process (NUMBA_DISABLE_JIT=1): fly the first runs with solve_ivp; print JSON."""
     from entryguide.campaign import campaign_inputs, plan_with
-    from entryguide.crosscheck import fly_with_solve_ivp
+    from entryguide.studies.yan2019.crosscheck import fly_with_solve_ivp
     from entryguide.model import Config, Factors
 
     setup, ref, draws, _ = campaign_inputs(plan_with(Config(), runs=max(n_runs, 1)).config)

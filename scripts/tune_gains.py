@@ -18,10 +18,10 @@ import time
 from entryguide.backends import check_workers
 from entryguide.campaign import plan_with
 from entryguide.config import ConfigError, load_config
-from entryguide.report import Block, _md
+from entryguide.report.render import Block, to_markdown as _md
 from entryguide.simulate import compile_kernels
-from entryguide.tuning import (GRIDS, TUNED_LAWS, candidate_table, comparison, default_variants, fly_on_campaign,
-                               gains_rows, procedure_text, side_by_side_rows, tune, tuned_variants, verdict)
+from entryguide.studies.yan2019.tuning import TUNED_LAWS, comparison, procedure_text, side_by_side_rows, verdict
+from entryguide.tuning import GRIDS, candidate_table, default_variants, fly_on_campaign, gains_rows, tune, tuned_variants
 
 
 def main() -> None:
@@ -39,7 +39,7 @@ def main() -> None:
         config = plan_with(load_config(args.config), args.eval_runs, args.eval_seed, list(TUNED_LAWS)).config
         compile_kernels(config.setup)  # before any worker forks
         t0 = time.perf_counter()
-        result = tune(config, args.runs, args.seed, args.grid, workers)
+        result = tune(config, list(TUNED_LAWS), args.runs, args.seed, args.grid, workers)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
@@ -56,7 +56,7 @@ def main() -> None:
         print("a law has no feasible candidate: the ordering at equal tuning is not judged")
         return
     t0 = time.perf_counter()
-    flown, _ = fly_on_campaign(config, default_variants() + tuned, workers)
+    flown, _ = fly_on_campaign(config, default_variants(TUNED_LAWS) + tuned, workers)
     mc = config.montecarlo
     print(f"evaluation: both laws at the default and at the tuned gains flown on {mc.runs} draws of seed {mc.seed} in "
           f"{time.perf_counter() - t0:.1f} s\n")

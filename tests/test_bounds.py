@@ -56,7 +56,7 @@ def test_floor_is_where_an_exact_drag_tracker_ends(factors, reference):
     """The exact drag tracker of entryguide.crosscheck (true drag rate, unlimited bank, independent code)
     ends at V_f within 1.5 % of the altitude shift of the floor (measured at most 1.24 %, 73 m of
     5.9 km: its arrival time differs from the reference's by up to 1.9 s)."""
-    from entryguide.crosscheck import fly_drag_tracker
+    from entryguide.studies.yan2019.crosscheck import fly_drag_tracker
 
     setup = Setup()
     tracked = fly_drag_tracker(setup, factors, reference)

@@ -49,21 +49,35 @@ def _table_rows(md: str, heading: str, index: int = 0) -> dict[str, dict[str, st
     return rows
 
 
+def _table3(md: str) -> dict[tuple[str, str, str], dict[str, str]]:
+    """Table 3 (one table per error, a row per law and error kind) as {(quantity label, law, kind): {header: cell}}."""
+    section = md.split("## Monte Carlo statistics (Table 3 layout)")[1].split("\n## ")[0]
+    out = {}
+    for label in QUANTITIES.values():
+        table = section.split(f"**{label}**")[1].split("\n\n")[1]
+        lines = [l for l in table.splitlines() if l.startswith("| ") and not l.startswith("|---")]
+        header = [c.strip() for c in lines[0].strip("|").split("|")]
+        for line in lines[1:]:
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            out[(label, cells[0], cells[1])] = dict(zip(header, cells))
+    return out
+
+
 def test_report_statistics_equal_those_of_runs_parquet(report_dir):
     """Table 3 (signed and absolute) against the statistics written again from their definitions."""
     md = (report_dir / "report.md").read_text()
-    rows = _table_rows(md, "Monte Carlo statistics (Table 3 layout)")
+    rows = _table3(md)
     runs = pd.read_parquet(report_dir / "runs.parquet")
     for law in ("nussbaum", "hgogl"):
         ok = runs[(runs["law"] == law) & (runs["status"] == "ok")]
         for q, label in QUANTITIES.items():
             signed, absolute = statistics(ok[q]), statistics(ok[q].abs())
             for key, stat_label in STATISTICS.items():
-                assert rows[stat_label][f"{label}, {law}"] == f"{signed[key]:.4f}"
-                assert rows[stat_label][f"{label}, {law}, absolute"] == f"{absolute[key]:.4f}"
+                assert rows[(label, law, "signed")][stat_label] == f"{signed[key]:.4f}"
+                assert rows[(label, law, "absolute")][stat_label] == f"{absolute[key]:.4f}"
     # the paper's own figures are there, labelled as such
-    assert rows["Maximum"]["Downrange error (km), nussbaum (paper)"] == "21.5357"
-    assert rows["Minimum"]["Altitude error (km), hgogl (paper)"] == "0.000311"
+    assert rows[("Downrange error (km)", "nussbaum (paper)", "as printed")]["Maximum"] == "21.5357"
+    assert rows[("Altitude error (km)", "hgogl (paper)", "as printed")]["Minimum"] == "0.000311"
 
 
 def test_report_bounds_section_equals_its_definitions(report_dir):

@@ -65,7 +65,7 @@ def test_lateral_and_realism_sections_equal_their_recomputation(flight_report):
         assert ideal[law][3] == f"{ok['downrange_error_km'].mean():.2f}"
     # an ideal-loop row is the law flown in the paper's loop on that draw: re-fly one independently
     from entryguide.dispersions import DispersionModel, draw_columns
-    from entryguide.report import ideal_loop_changes
+    from entryguide.extras import ideal_loop_changes
     from entryguide.simulate import campaign_setup, fly_entry
     from entryguide.variants import Variant
 

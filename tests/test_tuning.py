@@ -19,8 +19,8 @@ from entryguide.io import read_json
 from entryguide.model import Config, Setup
 from entryguide.simulate import fly_entry
 from entryguide.stats import ABS_QUANTITIES, QUANTITIES, STATISTICS
-from entryguide.tuning import (GRIDS, Grid, candidates, choose, comparison, flying_score, objective, search,
-                               tuning_config, verdict)
+from entryguide.studies.yan2019.tuning import comparison, verdict
+from entryguide.tuning import GRIDS, Grid, candidates, choose, flying_score, objective, search, tuning_config
 from oracles import percentile, statistics
 
 runner = CliRunner()

@@ -22,7 +22,7 @@ DISPERSED = Factors(1.03, 0.85, 0.8, 1.2)
 # every law that runs at the loop's cycle (FNPEG has its own, tests/core/laws/test_fnpeg.py); the paper's two
 # also in the pure-Python run, the others only compiled (14 s each without the JIT)
 ODE_LAWS = [name if name in ("nussbaum", "hgogl") else pytest.param(name, marks=pytest.mark.slow)
-            for name in USER_LAWS if REGISTRY[name].module.CYCLE_PARAMETER is None]
+            for name in USER_LAWS if REGISTRY[name].law.cycle_parameter is None]
 
 
 @pytest.mark.parametrize("law", ODE_LAWS)

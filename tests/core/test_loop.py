@@ -260,7 +260,7 @@ def test_closed_loop_matches_independent_implementation(law, factors, reference)
     """The whole closed loop against `entryguide.crosscheck`: the plant, drag terms, observer, laws,
     safeguards and reference interpolation written again in plain Python, integrated by DOP853.
     Measured: downrange within 0.10 m, altitude within 0.8 mm, final time within 5e-5 s."""
-    from entryguide.crosscheck import fly_with_solve_ivp
+    from entryguide.studies.yan2019.crosscheck import fly_with_solve_ivp
 
     s = Setup()
     ref_terminal, _ = fly_with_solve_ivp(s, law, factors, reference, method="DOP853", rtol=1e-10, atol=1e-10)
@@ -278,7 +278,7 @@ def test_analytic_gstar_rate_closed_loop_matches_independent_implementation(fact
     """gstar_rate = "analytic": the kernel's chain rule against the cross-check's central differences of g*
     along the flow (and in D for dg*/dx1).  Measured: downrange within 0.03 m on the corner, 0.45 m on the
     third case (the kernel's own 0.2 s vs 0.1 s difference there is 0.6 m), altitude within 2 mm."""
-    from entryguide.crosscheck import fly_with_solve_ivp
+    from entryguide.studies.yan2019.crosscheck import fly_with_solve_ivp
 
     base = Setup()
     s = dataclasses.replace(base, safeguards=dataclasses.replace(base.safeguards, gstar_rate="analytic"))

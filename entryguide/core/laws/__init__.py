@@ -1,24 +1,25 @@
 """The guidance laws the closed loop can fly, and the dispatch that reaches them.
 
-``LAWS`` is the registry: one module per law (see :mod:`entryguide.core.laws.base`
-for what a module provides).  A law's index is its position here; the Python
-registry :mod:`entryguide.laws` names the laws for the config, the CLI and the
-report.  The dispatchers below select the law's kernel by iterating over the
-registry (``literal_unroll``), so the loop holds no branch on any law and every call
-is a direct call.  The two the right-hand side makes at every stage (``law_command``,
-``law_derivatives``) are inlined into it (measured 11 % less per run for both paper laws,
-in alternating bursts on one core; the cold compile, 50-64 s against 49-54 s before the
-inlining of the right-hand side, is not separable from the machine's drift).
+``MODULES`` is the registry: one module per law, each ending with ``LAW = Law(...)``
+(:mod:`entryguide.core.laws.base`); adding a law is adding its module's name here.  A law's
+index is its position; ``LAWS`` holds the validated specifications (an error at import names
+the law and the field at fault).  The Python registry :mod:`entryguide.laws` names the laws
+for the config, the CLI and the report.  The dispatchers below select the law's kernel by
+iterating over the registry (``literal_unroll``), so the loop holds no branch on any law and
+every call is a direct call.  The two the right-hand side makes at every stage
+(``law_command``, ``law_derivatives``) are inlined into it.
 """
+import importlib
 import math
 
 from numba import literal_unroll
 
 from entryguide._jit import njit
-from entryguide.core.laws import apollo, eso, fnpeg, hgogl, linear_bank, nussbaum, open_loop, pd_drag, state_feedback
+from entryguide.core.laws.base import validate
 
-# the registry: a new law adds its module here
-LAWS = (open_loop, linear_bank, hgogl, nussbaum, pd_drag, state_feedback, eso, apollo, fnpeg)
+# the registry: a new law adds its module's name here (the laws flown by default first)
+MODULES = ("nussbaum", "hgogl", "open_loop", "linear_bank", "pd_drag", "state_feedback", "eso", "apollo", "fnpeg")
+LAWS = tuple(validate(importlib.import_module(f"{__name__}.{name}")) for name in MODULES)
 
 
 @njit
@@ -41,11 +42,11 @@ def _no_projection(y, prm):
     return False
 
 
-_COMMAND = tuple(m.command for m in LAWS)
-_DERIVATIVES = tuple(getattr(m, "derivatives", _no_derivatives) for m in LAWS)
-_ACTIVATE = tuple(getattr(m, "activate", _no_activation) for m in LAWS)
-_CYCLE = tuple(getattr(m, "cycle", _ode_cycle) for m in LAWS)
-_PROJECT = tuple(getattr(m, "project", _no_projection) for m in LAWS)
+_COMMAND = tuple(law.command for law in LAWS)
+_DERIVATIVES = tuple(law.derivatives or _no_derivatives for law in LAWS)
+_ACTIVATE = tuple(law.activate or _no_activation for law in LAWS)
+_CYCLE = tuple(law.cycle or _ode_cycle for law in LAWS)
+_PROJECT = tuple(law.project or _no_projection for law in LAWS)
 
 
 @njit(inline="always")

@@ -36,17 +36,9 @@ import math
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Param, diagnostic_slot, parameter_slot
 from entryguide.core.reference import _hermite
 
-NAME = "apollo"
-LABEL = "Apollo final phase (MSL)"
-SOURCE = "Mendeck & Craig 2011 (MSL entry terminal point controller); EDL-Py Apollo.py; asim guid_msl_prime.m"
-FEEDBACK = True
-IDEALISED = False
-CONFIG = True
-CYCLE_PARAMETER = None
-TABLE_BUILDER = "entryguide.apollo_table:build_apollo_table"
 PARAMETERS = (
     Param("overcontrol_gain", 4.0, 0.0, 100.0, "-", "K in u_cmd = u* + K (R_togo - R_p)/F3 (MSL: 4)", lo_open=True),
     Param("start_drag_ms2", 1.96, 0.0, 1e3, "m/s^2", "range control on once the sensed drag reaches this (MSL: 0.2 g)"),
@@ -55,13 +47,12 @@ PARAMETERS = (
 )
 STATES = ()
 DIAGNOSTICS = ("range_to_go_km", "predicted_range_km", "lodv_cmd")
-MONITOR = None
-P_K = ly.P_LAW0 + 0
-P_START_DRAG = ly.P_LAW0 + 1
-P_HOLD_SPEED = ly.P_LAW0 + 2
-A_RANGE_TO_GO = ly.A_LAW0 + 0
-A_PREDICTED = ly.A_LAW0 + 1
-A_LODV_CMD = ly.A_LAW0 + 2
+P_K = parameter_slot(PARAMETERS, "overcontrol_gain")
+P_START_DRAG = parameter_slot(PARAMETERS, "start_drag_ms2")
+P_HOLD_SPEED = parameter_slot(PARAMETERS, "gain_hold_speed_ms")
+A_RANGE_TO_GO = diagnostic_slot(DIAGNOSTICS, "range_to_go_km")
+A_PREDICTED = diagnostic_slot(DIAGNOSTICS, "predicted_range_km")
+A_LODV_CMD = diagnostic_slot(DIAGNOSTICS, "lodv_cmd")
 
 # ---- the velocity table (entryguide.apollo_table): row 0 a header, then rows on a uniform, increasing v grid
 H_V_FIRST = 0  # header: speed of the first data row, m/s
@@ -139,3 +130,14 @@ def command(t, y, meas, prm, tab, aux):
     if drag >= prm[P_START_DRAG]:
         demand = u_cmd / prm[ly.P_LOD]  # (A3)
     return demand
+
+
+LAW = Law(
+    name="apollo",
+    label="Apollo final phase (MSL)",
+    source="Mendeck & Craig 2011 (MSL entry terminal point controller); EDL-Py Apollo.py; asim guid_msl_prime.m",
+    command=command,
+    table_builder="entryguide.apollo_table:build_apollo_table",
+    parameters=PARAMETERS,
+    diagnostics=DIAGNOSTICS,
+)

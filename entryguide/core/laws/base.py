@@ -1,69 +1,55 @@
-"""What a guidance-law module provides: the contract the closed loop relies on.
+"""What a guidance-law module provides: one :class:`Law` specification, the contract the loop relies on.
 
-A law is one module in this package, listed once in ``entryguide.core.laws.LAWS``.
-The loop reaches it only through the dispatchers there; the integrator, the event
-location and the plant never name a law.  A module defines:
-
-Metadata (plain Python, read by the registry :mod:`entryguide.laws`)
-    ``NAME`` (the config section and the ``--law`` name), ``LABEL`` (tables and
-    figures), ``SOURCE`` (the paper and equations it implements), ``FEEDBACK``
-    (True: the feedback switches on when the sensed drag reaches
-    ``safeguards.activation_drag_ms2``, the reference bank is flown before; False: the
-    law commands from t = 0), ``IDEALISED`` (True: the law reads something no vehicle
-    measures, e.g. the true drag rate; every table says so), ``CONFIG`` (True: it has
-    a config section of its ``PARAMETERS``), ``CYCLE_PARAMETER`` (the name of a
-    parameter giving the law its own guidance cycle in s, or None), ``PARAMETERS`` (a
-    tuple of :class:`Param`; parameter i is ``prm[P_LAW0 + i]``, in SI), ``STATES`` and
-    ``DIAGNOSTICS`` (column names, with units, of ``y[Y_LAW0 + i]`` and
-    ``aux[A_LAW0 + i]``), ``MONITOR`` (the runs.parquet column of the peak
-    ``|aux[A_MONITOR]|``, or None), and optionally ``TABLE_BUILDER``
-    ("package.module:function", a Python function outside ``core`` called as
-    ``function(setup)`` that returns the 2-D float table the kernels receive
-    as ``tab``, e.g. a velocity-indexed reference with sensitivities; without it ``tab``
-    is a (1, 1) placeholder), and optionally ``check_parameters(values, setup,
-    rk4_stable)`` (plain Python, called when a config is loaded with the law's resolved
-    parameters in config units: None, or (key, message) for a one-line config error,
-    e.g. a mode too fast for the RK4 step: |lambda| step <= rk4_stable).
+A law is one module in this package that ends with ``LAW = Law(...)`` and is registered by one
+line (its module name in ``entryguide.core.laws.MODULES``).  The loop reaches it only through
+the dispatchers there; the integrator, the event location, the plant and the framework around
+them (config, campaigns, statistics, report) never name a law: what a law needs from them, it
+declares in its :class:`Law` (parameters and their checks, tuning knobs, report panels, colour).
 
 Kernels (numba, plain floats and the arrays of :mod:`entryguide.core.layout`)
     ``command(t, y, meas, prm, tab, aux) -> demand``: the cos(sigma) the law asks for,
-    before saturation (the loop limits it to [-1, 1], gives it the lateral sign and
-    flies it through the actuator).  It may write its diagnostics ``aux[A_LAW0 + i]``,
-    ``aux[A_MONITOR]``, ``aux[A_DRAG_RATE_HAT]`` and the switching functions
-    ``aux[A_SWITCH0 + 2]`` and ``aux[A_SWITCH0 + 3]`` (a sign change marks a kink of
-    the law's right-hand side that the step is cut at; 1.0 when unused).
+    before saturation (the loop limits it, gives it the lateral sign and flies it through
+    the actuator).  It may write its diagnostics ``aux[A_LAW0 + i]``, ``aux[A_MONITOR]``,
+    ``aux[A_DRAG_RATE_HAT]`` and the switching functions ``aux[A_SWITCH0 + 2]`` and
+    ``aux[A_SWITCH0 + 3]`` (a sign change marks a kink of the law's right-hand side that the
+    step is cut at; 1.0 when unused).
     ``derivatives(t, y, meas, prm, tab, dy, aux)``: the derivatives of the law's states
-    ``dy[Y_LAW0 + i]``.  It is always called right after ``command`` at the same point,
-    with ``meas[M_COS_APPLIED]`` set to the bank actually flown, so it may read what
-    ``command`` wrote into ``aux``.
+    ``dy[Y_LAW0 + i]``, called right after ``command`` at the same point, with
+    ``meas[M_COS_APPLIED]`` set to the bank actually flown.
     ``activate(t, y, meas, prm, tab, aux)``: resets the law's states when its feedback
     switches on (``meas[M_ACTIVE]`` is already 1).
-    ``cycle(t, y, meas, prm, tab, aux) -> demand``: called at each guidance-cycle instant
-    when the law is sampled.  A law whose states obey ordinary differential equations
-    returns nan: the loop then holds ``command``'s demand over the cycle and advances
-    the states by integrating ``derivatives`` with the measurements held.  A discrete
-    law (a predictor-corrector) updates its states here and returns the demand to hold.
+    ``cycle(t, y, meas, prm, tab, aux) -> demand``: at each guidance-cycle instant; an ODE law
+    returns nan (the loop holds ``command``'s demand and integrates ``derivatives``), a
+    discrete law (a predictor-corrector) updates its states and returns the demand to hold.
     ``project(y, prm) -> bool``: after every accepted step, keeps the law's states inside
     their bounds; True when it changed them.
 
-``command`` is required; the other four are optional (the registry supplies: no states,
-nothing to reset, an ODE law, nothing to project).
+``command`` is required; the other four default to: no states, nothing to reset, an ODE law,
+nothing to project.  Before its feedback is on, a ``feedback`` law's ``command`` is still
+called (its result is replaced by the reference bank) and so is ``derivatives``, with
+``meas[M_ACTIVE]`` 0: observers run from the entry interface, controller states stay frozen.
 
-Before its feedback is on, a FEEDBACK law's ``command`` is still called (its result
-is replaced by the reference bank) and so is ``derivatives``, with ``meas[M_ACTIVE]``
-0: observers run from the entry interface, controller states stay frozen.
+Slots are derived from the lists, never numbered by hand: ``P_K1 = parameter_slot(PARAMETERS,
+"k1_per_s2")`` is ``P_LAW0 + i`` for the i-th parameter (read in SI by the kernels), and likewise
+:func:`state_slot` (``Y_LAW0 + i``) and :func:`diagnostic_slot` (``A_LAW0 + i``); registration
+checks that every block fits.
 """
 from __future__ import annotations
 
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import Callable, NamedTuple
+
+from entryguide.core import layout as ly
 
 
 class Param(NamedTuple):
     """One parameter of a law: config key (unit in the name), default, range, unit, doc.
 
     ``si`` converts the config value to the SI value the kernel reads
-    (e.g. pi/180 for a ``_deg`` key).  ``default`` None means "derived" (the module's
-    ``derived_default(name, setup)`` gives it).
+    (e.g. pi/180 for a ``_deg`` key).  ``default`` None means "derived": the law's
+    ``derived_default(name, setup)`` gives it, or, when ``derived_from`` names a Python
+    function outside ``core`` ("package.module:function", called as ``function(setup)``),
+    that function does (e.g. a value of the designed reference trajectory).
     """
 
     name: str
@@ -75,3 +61,116 @@ class Param(NamedTuple):
     lo_open: bool = False
     hi_open: bool = False
     si: float = 1.0
+    derived_from: str = ""
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """A law's knobs for the equal-tuning search (:mod:`entryguide.tuning`), in config units.
+
+    ``gains(values, m, r)``: the parameters at grid point (m, r) around the resolved ``values``,
+    m multiplying the bandwidth of every drag-error pole, r the law's second gain;
+    ``poles(values)``: the poles of its ideal drag-error dynamics, 1/s (checked against the RK4
+    step); ``describe(params)``: the gains as text; ``text``: how (m, r) set them;
+    ``second_name``: what r multiplies.
+    """
+
+    gains: Callable
+    poles: Callable
+    describe: Callable
+    text: str
+    second_name: str
+
+
+@dataclass(frozen=True)
+class Law:
+    """The specification of one guidance law; the defaults are what most laws share.
+
+    Metadata is plain Python, read by the registry :mod:`entryguide.laws`; the kernels are
+    numba functions (module docstring).
+    """
+
+    name: str  #: the config section and the ``--law`` name
+    label: str  #: tables and figures
+    source: str  #: the paper and equations it implements
+    command: Callable  #: kernel: the cos(sigma) demand before saturation
+    derivatives: Callable | None = None  #: kernel: the states' derivatives (None: no states)
+    activate: Callable | None = None  #: kernel: reset as the feedback switches on (None: nothing)
+    cycle: Callable | None = None  #: kernel: discrete update at a guidance cycle (None: an ODE law)
+    project: Callable | None = None  #: kernel: keep the states in their bounds (None: nothing)
+    parameters: tuple = ()  #: :class:`Param` tuple; parameter i is prm[P_LAW0 + i] (SI)
+    states: tuple = ()  #: column names (units in them) of y[Y_LAW0 + i]
+    diagnostics: tuple = ()  #: column names of aux[A_LAW0 + i]
+    feedback: bool = True  #: feedback on once the sensed drag reaches safeguards.activation_drag_ms2
+    idealised: bool = False  #: reads what no vehicle measures (every table says so)
+    internal: bool = False  #: not flown by users (e.g. the reference designer's profile)
+    configurable: bool = True  #: has a config section of its parameters
+    cycle_parameter: str | None = None  #: parameter giving the law its own guidance cycle, s
+    monitor: str | None = None  #: runs.parquet column of the peak |aux[A_MONITOR]|
+    table_builder: str | None = None  #: "package.module:function(setup)" -> the 2-D table ``tab``
+    derived_default: Callable | None = None  #: (name, setup) -> the value of a derived parameter
+    check_parameters: Callable | None = None  #: (values, setup, rk4_stable) -> None or (key, message)
+    constant_bank: Callable | None = None  #: bank_deg -> parameters flying that constant bank (no reference)
+    observer: bool = False  #: estimates the drag rate (aux[A_DRAG_RATE_HAT]): the report's observer panel
+    uses: tuple = ()  #: shared config sections it reads (the report's set-up rows), e.g. ("observer",)
+    color: str | None = None  #: its colour in figures (None: the next free one)
+    tuning: Tuning | None = None  #: its knobs for the equal tuning (None: not tuned)
+    default_campaign: bool = False  #: flown by default (the built-in configuration's laws)
+
+
+def _slot(first: int, names, name: str, what: str) -> int:
+    keys = [x.name if isinstance(x, Param) else x for x in names]
+    if name not in keys:
+        raise LawSpecError(f"no {what} named {name!r} in {keys}")
+    return first + keys.index(name)
+
+
+def parameter_slot(parameters, name: str) -> int:
+    """The slot prm[P_LAW0 + i] of the parameter ``name`` in a law's ``parameters``."""
+    return _slot(ly.P_LAW0, parameters, name, "parameter")
+
+
+def state_slot(states, name: str) -> int:
+    """The slot y[Y_LAW0 + i] of the state ``name`` in a law's ``states``."""
+    return _slot(ly.Y_LAW0, states, name, "state")
+
+
+def diagnostic_slot(diagnostics, name: str) -> int:
+    """The slot aux[A_LAW0 + i] of the diagnostic ``name`` in a law's ``diagnostics``."""
+    return _slot(ly.A_LAW0, diagnostics, name, "diagnostic")
+
+
+class LawSpecError(TypeError):
+    """A law module whose specification the registry cannot take (raised at import)."""
+
+
+def validate(module) -> Law:
+    """The module's :class:`Law`, checked: a clear error naming the law and the field otherwise."""
+    law = getattr(module, "LAW", None)
+    where = module.__name__.rsplit(".", 1)[-1]
+    if not isinstance(law, Law):
+        raise LawSpecError(f"law module {where}: LAW must be an entryguide.core.laws.base.Law, got {type(law).__name__}")
+    def fail(field, message):
+        raise LawSpecError(f"law {law.name or where!r}: {field}: {message}")
+    for field in ("name", "label", "source"):
+        if not isinstance(getattr(law, field), str) or not getattr(law, field).strip():
+            fail(field, "must be a non-empty string")
+    if law.command is None:
+        fail("command", "a law needs a command kernel")
+    for field, items, block in (("parameters", law.parameters, ly.N_LAW_PARAM), ("states", law.states, ly.N_LAW_STATE),
+                                ("diagnostics", law.diagnostics, ly.N_LAW_AUX)):
+        if len(items) > block:
+            fail(field, f"{len(items)} do not fit the block of {block}")
+    names = [p.name for p in law.parameters]
+    for p in law.parameters:
+        if not isinstance(p, Param):
+            fail("parameters", f"{p!r} is not a Param")
+        if p.default is None and law.derived_default is None and not p.derived_from:
+            fail("parameters", f"{p.name} has no default, no derived_default and no derived_from")
+    if len(set(names)) != len(names):
+        fail("parameters", "names must be unique")
+    if law.cycle_parameter is not None and law.cycle_parameter not in names:
+        fail("cycle_parameter", f"{law.cycle_parameter!r} is not one of its parameters {names}")
+    if law.configurable and not law.parameters:
+        fail("configurable", "a configurable law needs parameters")
+    return law

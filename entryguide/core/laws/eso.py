@@ -41,15 +41,8 @@ import math
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Param, parameter_slot, state_slot
 
-NAME = "eso"
-LABEL = "ESO feedback linearisation (ADRC)"
-SOURCE = "linear ESO and bandwidth gains (Gao 2003) on Eq. (14); ADRC drag tracking (Xia et al. 2014)"
-FEEDBACK = True
-IDEALISED = False
-CONFIG = True
-CYCLE_PARAMETER = None
 OBSERVER_MULTIPLE = 4.0  # default w_o / w_c
 PARAMETERS = (
     Param("omega_c_per_s", None, 0.0, 1e3, "1/s", "controller bandwidth w_c (omit: sqrt(alpha2)/eps0 of [nussbaum])",
@@ -58,12 +51,11 @@ PARAMETERS = (
 )
 STATES = ("z1_drag_error_ms2", "z2_drag_error_rate_ms3", "z3_disturbance_ms4")
 DIAGNOSTICS = ()
-MONITOR = "max_abs_disturbance_hat_ms4"
-Y_Z1 = ly.Y_LAW0 + 0  # estimate of the drag error x1, m/s^2
-Y_Z2 = ly.Y_LAW0 + 1  # estimate of the drag-error rate x1', m/s^3
-Y_Z3 = ly.Y_LAW0 + 2  # estimate of the lumped disturbance d, m/s^4
-P_OMEGA_C = ly.P_LAW0 + 0
-P_OMEGA_O = ly.P_LAW0 + 1
+Y_Z1 = state_slot(STATES, "z1_drag_error_ms2")  # estimate of the drag error x1, m/s^2
+Y_Z2 = state_slot(STATES, "z2_drag_error_rate_ms3")  # estimate of the drag-error rate x1', m/s^3
+Y_Z3 = state_slot(STATES, "z3_disturbance_ms4")  # estimate of the lumped disturbance d, m/s^4
+P_OMEGA_C = parameter_slot(PARAMETERS, "omega_c_per_s")
+P_OMEGA_O = parameter_slot(PARAMETERS, "omega_o_per_s")
 
 
 def derived_default(name, setup):
@@ -130,3 +122,18 @@ def derivatives(t, y, meas, prm, tab, dy, aux):
     dy[Y_Z1] = dz1
     dy[Y_Z2] = dz2
     dy[Y_Z3] = dz3
+
+
+LAW = Law(
+    name="eso",
+    label="ESO feedback linearisation (ADRC)",
+    source="linear ESO and bandwidth gains (Gao 2003) on Eq. (14); ADRC drag tracking (Xia et al. 2014)",
+    command=command,
+    monitor="max_abs_disturbance_hat_ms4",
+    derivatives=derivatives,
+    parameters=PARAMETERS,
+    states=STATES,
+    derived_default=derived_default,
+    check_parameters=check_parameters,
+    observer=True,
+)

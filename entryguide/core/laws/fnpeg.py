@@ -45,19 +45,12 @@ from entryguide.core import layout as ly
 from entryguide.core.actuator import clip
 from entryguide.core.atmosphere import gravity
 from entryguide.core.dynamics import longitudinal_derivatives, model_drag
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Param, diagnostic_slot, parameter_slot, state_slot
 
-NAME = "fnpeg"
-LABEL = "FNPEG predictor-corrector"
-SOURCE = "Lu (2014), Entry guidance: a unified method, JGCD 37(3): bank linear in energy, fading-memory filters"
-FEEDBACK = False
-IDEALISED = False
-CONFIG = True
-CYCLE_PARAMETER = "cycle_s"
 PARAMETERS = (
     Param("cycle_s", 1.0, 0.0, 60.0, "s", "guidance cycle of the predictor-corrector", lo_open=True),
     Param("bank_final_deg", None, 0.0, 180.0, "deg", "sigma_f at e_f (omit: the reference's bank at V_f)",
-          si=math.pi / 180.0),
+          si=math.pi / 180.0, derived_from="entryguide.reference:reference_final_bank_deg"),
     Param("predictor_step_s", 2.0, 0.0, 60.0, "s", "fixed RK4 step of the on-board predictor", lo_open=True),
     Param("tolerance_km", 0.005, 0.0, 100.0, "km", "corrector stops when |predicted miss| <= this", lo_open=True,
           si=1e3),
@@ -72,34 +65,33 @@ PARAMETERS = (
 STATES = ("cycles", "sigma0_rad", "energy0_m2s2", "miss_slope_m_per_rad", "drag_ratio", "lod_ratio",
           "predictions", "predictor_steps", "predictor_failures")
 DIAGNOSTICS = ("predicted_miss_km", "sigma0_deg", "cycle_predictions", "drag_ratio", "lod_ratio", "saturation")
-MONITOR = "fnpeg_predictions"  # runs.parquet: predictions over the flight (aux[A_MONITOR] is their running count)
 
-P_CYCLE = ly.P_LAW0 + 0
-P_BANK_FINAL = ly.P_LAW0 + 1
-P_STEP = ly.P_LAW0 + 2
-P_TOL = ly.P_LAW0 + 3
-P_MAX_PRED = ly.P_LAW0 + 4
-P_BETA = ly.P_LAW0 + 5
-P_FILTER_DRAG = ly.P_LAW0 + 6
-P_TARGET = ly.P_LAW0 + 7
-P_H_FINAL = ly.P_LAW0 + 8
+P_CYCLE = parameter_slot(PARAMETERS, "cycle_s")
+P_BANK_FINAL = parameter_slot(PARAMETERS, "bank_final_deg")
+P_STEP = parameter_slot(PARAMETERS, "predictor_step_s")
+P_TOL = parameter_slot(PARAMETERS, "tolerance_km")
+P_MAX_PRED = parameter_slot(PARAMETERS, "max_predictions")
+P_BETA = parameter_slot(PARAMETERS, "filter_beta")
+P_FILTER_DRAG = parameter_slot(PARAMETERS, "filter_drag_ms2")
+P_TARGET = parameter_slot(PARAMETERS, "downrange_target_km")
+P_H_FINAL = parameter_slot(PARAMETERS, "altitude_final_km")
 
-Y_CYCLES = ly.Y_LAW0 + 0  # cycles run (0: not started; the states are then initialised)
-Y_SIGMA0 = ly.Y_LAW0 + 1  # sigma_0 of the last solution, rad
-Y_E0 = ly.Y_LAW0 + 2  # energy at which it was solved, m^2/s^2
-Y_SLOPE = ly.Y_LAW0 + 3  # dz/dsigma_0 of the last solution (secant), m/rad (0: none)
-Y_KD = ly.Y_LAW0 + 4  # drag-ratio estimate k_D, -
-Y_KLD = ly.Y_LAW0 + 5  # L/D-ratio estimate k_LD, -
-Y_PREDICTIONS = ly.Y_LAW0 + 6  # predictions flown so far
-Y_STEPS = ly.Y_LAW0 + 7  # predictor RK4 steps so far
-Y_FAILURES = ly.Y_LAW0 + 8  # predictions that failed (non-finite, skip-out, time limit)
+Y_CYCLES = state_slot(STATES, "cycles")  # cycles run (0: not started; the states are then initialised)
+Y_SIGMA0 = state_slot(STATES, "sigma0_rad")  # sigma_0 of the last solution, rad
+Y_E0 = state_slot(STATES, "energy0_m2s2")  # energy at which it was solved, m^2/s^2
+Y_SLOPE = state_slot(STATES, "miss_slope_m_per_rad")  # dz/dsigma_0 of the last solution (secant), m/rad (0: none)
+Y_KD = state_slot(STATES, "drag_ratio")  # drag-ratio estimate k_D, -
+Y_KLD = state_slot(STATES, "lod_ratio")  # L/D-ratio estimate k_LD, -
+Y_PREDICTIONS = state_slot(STATES, "predictions")  # predictions flown so far
+Y_STEPS = state_slot(STATES, "predictor_steps")  # predictor RK4 steps so far
+Y_FAILURES = state_slot(STATES, "predictor_failures")  # predictions that failed (non-finite, skip-out, time limit)
 
-A_MISS = ly.A_LAW0 + 0
-A_SIGMA0 = ly.A_LAW0 + 1
-A_CYCLE_PRED = ly.A_LAW0 + 2
-A_KD = ly.A_LAW0 + 3
-A_KLD = ly.A_LAW0 + 4
-A_SATURATION = ly.A_LAW0 + 5
+A_MISS = diagnostic_slot(DIAGNOSTICS, "predicted_miss_km")
+A_SIGMA0 = diagnostic_slot(DIAGNOSTICS, "sigma0_deg")
+A_CYCLE_PRED = diagnostic_slot(DIAGNOSTICS, "cycle_predictions")
+A_KD = diagnostic_slot(DIAGNOSTICS, "drag_ratio")
+A_KLD = diagnostic_slot(DIAGNOSTICS, "lod_ratio")
+A_SATURATION = diagnostic_slot(DIAGNOSTICS, "saturation")
 
 PRED_VF = 0  # the prediction reached V_f
 PRED_GROUND = 1  # it reached the ground first (the miss is the downrange reached there)
@@ -110,29 +102,8 @@ FD_STEP = math.radians(5.0)  # finite-difference step of sigma_0 for a first slo
 
 
 def derived_default(name, setup):
-    """Defaults taken from the set-up (plain Python, for the registry)."""
-    if name == "downrange_target_km":
-        return setup.targets.downrange_km
-    if name == "altitude_final_km":
-        return setup.targets.altitude_final_km
-    return _reference_final_bank_deg(setup)
-
-
-def _reference_final_bank_deg(setup):
-    """The bank of the reference trajectory at V_f, deg.
-
-    The reference is designed for the nominal vehicle without guidance cycle, actuator,
-    reversals or law parameters (:mod:`entryguide.reference`); designing it for the set-up
-    stripped of them lets every variant of one set-up share a single design.
-    """
-    from dataclasses import replace
-
-    from entryguide.laws import LawParameters
-    from entryguide.model import Actuator, Guidance, Lateral
-    from entryguide.reference import build_reference
-
-    bare = replace(setup, guidance=Guidance(), actuator=Actuator(), lateral=Lateral(), laws=LawParameters())
-    return build_reference(bare).bank_low_deg
+    """Defaults taken from the set-up's targets (plain Python, for the registry)."""
+    return setup.targets.downrange_km if name == "downrange_target_km" else setup.targets.altitude_final_km
 
 
 @njit
@@ -364,3 +335,19 @@ def cycle(t, y, meas, prm, tab, aux):
     aux[A_SIGMA0] = math.degrees(sigma0)
     aux[A_SATURATION] = saturation
     return math.cos(sigma0)
+
+
+LAW = Law(
+    name="fnpeg",
+    label="FNPEG predictor-corrector",
+    source="Lu (2014), Entry guidance: a unified method, JGCD 37(3): bank linear in energy, fading-memory filters",
+    command=command,
+    feedback=False,
+    cycle_parameter="cycle_s",
+    monitor="fnpeg_predictions",  # runs.parquet: predictions over the flight (aux[A_MONITOR] is their running count)
+    cycle=cycle,
+    parameters=PARAMETERS,
+    states=STATES,
+    diagnostics=DIAGNOSTICS,
+    derived_default=derived_default,
+)

@@ -7,30 +7,24 @@ k2 = alpha1/eps0 of the Nussbaum law (the same drag-error poles as Eq. 23 withou
 the integral term), so a comparison isolates what the paper adds.
 """
 
+import numpy as np
+
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Tuning, Param, diagnostic_slot, parameter_slot, state_slot
 from entryguide.core.observer import observer_derivatives
 
-NAME = "hgogl"
-LABEL = "HGOGL"
-SOURCE = "Yan & He (2015), with the observer of Eq. (22)"
-FEEDBACK = True
-IDEALISED = False
-CONFIG = True
-CYCLE_PARAMETER = None
 PARAMETERS = (
     Param("k1_per_s2", None, 0.0, 1e6, "1/s^2", "drag-error gain (omit: alpha2/eps0^2 of [nussbaum])", lo_open=True),
     Param("k2_per_s", None, 0.0, 1e6, "1/s", "drag-rate-error gain (omit: alpha1/eps0 of [nussbaum])", lo_open=True),
 )
 STATES = ("x1_hat_ms2", "x2_hat_ms3")
 DIAGNOSTICS = ("gstar",)
-MONITOR = None
-Y_X1_HAT = ly.Y_LAW0 + 0
-Y_X2_HAT = ly.Y_LAW0 + 1
-P_K1 = ly.P_LAW0 + 0
-P_K2 = ly.P_LAW0 + 1
-A_DEMAND = ly.A_LAW0 + 0
+Y_X1_HAT = state_slot(STATES, "x1_hat_ms2")
+Y_X2_HAT = state_slot(STATES, "x2_hat_ms3")
+P_K1 = parameter_slot(PARAMETERS, "k1_per_s2")
+P_K2 = parameter_slot(PARAMETERS, "k2_per_s")
+A_DEMAND = diagnostic_slot(DIAGNOSTICS, "gstar")
 
 
 def derived_default(name, setup):
@@ -65,3 +59,44 @@ def derivatives(t, y, meas, prm, tab, dy, aux):
     )  # Eq. (22)
     dy[Y_X1_HAT] = dx1h
     dy[Y_X2_HAT] = dx2h
+
+
+def check_parameters(values, setup, rk4_stable):
+    """The error dynamics s^2 + k2 s + k1 must be Hurwitz (plain Python, for the config)."""
+    if not np.all(np.real(np.roots([1.0, values["k2_per_s"], values["k1_per_s2"]])) < 0.0):
+        return "k1_per_s2/k2_per_s", "HGOGL error dynamics not Hurwitz"
+    return None
+
+
+def tuned_gains(values, m, r):
+    """Grid point (m, r): k1 m^2, k2 m r (natural frequency x m, damping ratio x r)."""
+    return {"k1_per_s2": m * m * values["k1_per_s2"], "k2_per_s": m * r * values["k2_per_s"]}
+
+
+def drag_error_poles(values):
+    """Poles of s^2 + k2 s + k1, 1/s."""
+    return np.roots([1.0, values["k2_per_s"], values["k1_per_s2"]])
+
+
+def describe_gains(params):
+    return f"k1 {params['k1_per_s2']:.4g} 1/s^2, k2 {params['k2_per_s']:.4g} 1/s"
+
+
+LAW = Law(
+    name="hgogl",
+    label="HGOGL",
+    source="Yan & He (2015), with the observer of Eq. (22)",
+    command=command,
+    derivatives=derivatives,
+    parameters=PARAMETERS,
+    states=STATES,
+    diagnostics=DIAGNOSTICS,
+    derived_default=derived_default,
+    check_parameters=check_parameters,
+    observer=True,
+    uses=("observer",),
+    color="tab:orange",
+    tuning=Tuning(tuned_gains, drag_error_poles, describe_gains,
+                  "k1 = m^2 k1_0, k2 = m r k2_0 (bandwidth x m, damping ratio x r)", "damping ratio"),
+    default_campaign=True,
+)

@@ -7,15 +7,8 @@ import math
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Param, parameter_slot
 
-NAME = "linear-bank"
-LABEL = "bank linear in speed"
-SOURCE = "reference design (entryguide.reference)"
-FEEDBACK = False
-IDEALISED = False
-CONFIG = False
-CYCLE_PARAMETER = None
 PARAMETERS = (
     Param("v_high_ms", 6750.0, 0.0, 1e5, "m/s", "speed of bank_at_v_high_deg"),
     Param("v_low_ms", 503.0, 0.0, 1e5, "m/s", "speed of bank_at_v_low_deg"),
@@ -24,11 +17,10 @@ PARAMETERS = (
 )
 STATES = ()
 DIAGNOSTICS = ()
-MONITOR = None
-P_V_HIGH = ly.P_LAW0 + 0
-P_V_LOW = ly.P_LAW0 + 1
-P_BANK_HIGH = ly.P_LAW0 + 2
-P_BANK_LOW = ly.P_LAW0 + 3
+P_V_HIGH = parameter_slot(PARAMETERS, "v_high_ms")
+P_V_LOW = parameter_slot(PARAMETERS, "v_low_ms")
+P_BANK_HIGH = parameter_slot(PARAMETERS, "bank_at_v_high_deg")
+P_BANK_LOW = parameter_slot(PARAMETERS, "bank_at_v_low_deg")
 
 
 @njit
@@ -44,3 +36,15 @@ def linear_bank(speed, prm):
 @njit
 def command(t, y, meas, prm, tab, aux):
     return math.cos(linear_bank(meas[ly.M_V], prm))
+
+
+LAW = Law(
+    name="linear-bank",
+    label="bank linear in speed",
+    source="reference design (entryguide.reference)",
+    command=command,
+    feedback=False,
+    configurable=False,
+    internal=True,
+    parameters=PARAMETERS,
+)

@@ -16,19 +16,16 @@ them off.  ``safeguards.gstar_rate = "analytic"`` replaces the derivative filter
 chain rule from measured quantities, with the exact dg*/dx1 (:func:`gstar_derivatives`).
 """
 
+import math
+
+import numpy as np
+
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.guidance import gstar_derivatives, nussbaum_law, smooth_input, virtual_control_gstar
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Tuning, Param, diagnostic_slot, parameter_slot, state_slot
 from entryguide.core.observer import observer_derivatives
 
-NAME = "nussbaum"
-LABEL = "Nussbaum law (paper)"
-SOURCE = "Yan, He & Wei, Eq. (19), (22)-(24)"
-FEEDBACK = True
-IDEALISED = False
-CONFIG = True
-CYCLE_PARAMETER = None
 PARAMETERS = (
     Param("alpha1", 1.982, 0.0, 1e6, "-", "a in the paper", lo_open=True),
     Param("alpha2", 3.0, 0.0, 1e6, "-", "b", lo_open=True),
@@ -40,23 +37,22 @@ PARAMETERS = (
 )
 STATES = ("x0_integral_ms", "x1_hat_ms2", "x2_hat_ms3", "u_aux", "nussbaum_x", "gstar_filtered")
 DIAGNOSTICS = ("gstar", "gstar_raw", "gstar_rate_per_s")
-MONITOR = "max_abs_nussbaum_x"
-Y_X0 = ly.Y_LAW0 + 0  # integral of the drag error x0 = int (D - D*) dt, m/s
-Y_X1_HAT = ly.Y_LAW0 + 1  # observer estimate of x1, m/s^2
-Y_X2_HAT = ly.Y_LAW0 + 2  # observer estimate of the drag-error rate x2, m/s^3
-Y_U = ly.Y_LAW0 + 3  # auxiliary-system state u (Eq. 19), -
-Y_NUSS_X = ly.Y_LAW0 + 4  # Nussbaum argument X (Eq. 24a), -
-Y_GSTAR_FILT = ly.Y_LAW0 + 5  # low-pass state of g* for the derivative filter, -
-P_ALPHA1 = ly.P_LAW0 + 0
-P_ALPHA2 = ly.P_LAW0 + 1
-P_ALPHA3 = ly.P_LAW0 + 2
-P_EPS0 = ly.P_LAW0 + 3
-P_TAU = ly.P_LAW0 + 4
-P_GAMMA_X = ly.P_LAW0 + 5
-P_K = ly.P_LAW0 + 6
-A_GSTAR = ly.A_LAW0 + 0  # g* after the demand limit, -
-A_GSTAR_RAW = ly.A_LAW0 + 1  # g* before the demand limit, -
-A_GSTAR_RATE = ly.A_LAW0 + 2  # dg*/dt used in G (derivative filter or chain rule), 1/s
+Y_X0 = state_slot(STATES, "x0_integral_ms")  # integral of the drag error x0 = int (D - D*) dt, m/s
+Y_X1_HAT = state_slot(STATES, "x1_hat_ms2")  # observer estimate of x1, m/s^2
+Y_X2_HAT = state_slot(STATES, "x2_hat_ms3")  # observer estimate of the drag-error rate x2, m/s^3
+Y_U = state_slot(STATES, "u_aux")  # auxiliary-system state u (Eq. 19), -
+Y_NUSS_X = state_slot(STATES, "nussbaum_x")  # Nussbaum argument X (Eq. 24a), -
+Y_GSTAR_FILT = state_slot(STATES, "gstar_filtered")  # low-pass state of g* for the derivative filter, -
+P_ALPHA1 = parameter_slot(PARAMETERS, "alpha1")
+P_ALPHA2 = parameter_slot(PARAMETERS, "alpha2")
+P_ALPHA3 = parameter_slot(PARAMETERS, "alpha3")
+P_EPS0 = parameter_slot(PARAMETERS, "eps0")
+P_TAU = parameter_slot(PARAMETERS, "tau")
+P_GAMMA_X = parameter_slot(PARAMETERS, "gamma_x")
+P_K = parameter_slot(PARAMETERS, "k")
+A_GSTAR = diagnostic_slot(DIAGNOSTICS, "gstar")  # g* after the demand limit, -
+A_GSTAR_RAW = diagnostic_slot(DIAGNOSTICS, "gstar_raw")  # g* before the demand limit, -
+A_GSTAR_RATE = diagnostic_slot(DIAGNOSTICS, "gstar_rate_per_s")  # dg*/dt used in G (derivative filter or chain rule), 1/s
 
 
 @njit
@@ -138,3 +134,52 @@ def project(y, prm):
     if changed:
         y[Y_NUSS_X] = min(max(y[Y_NUSS_X], -x_max), x_max)
     return changed
+
+
+def check_parameters(values, setup, rk4_stable):
+    """A0 of Eq. (23) must be Hurwitz (s^3 + alpha1 s^2 + alpha2 s + alpha3), and k + the damping-gain cap
+    RK4-stable at the step (plain Python, for the config)."""
+    a1, a2, a3 = values["alpha1"], values["alpha2"], values["alpha3"]
+    if not np.all(np.real(np.roots([1.0, a1, a2, a3])) < 0.0):
+        return "alpha1/alpha2/alpha3", f"A0 is not Hurwitz (need alpha1 alpha2 > alpha3): {a1:g} * {a2:g} <= {a3:g}"
+    cap, dt = setup.safeguards.damping_gain_cap_per_s, setup.numerics.step_s
+    if math.isfinite(cap) and (values["k"] + cap) * dt > rk4_stable:  # the stiffest mode of Eq. (24)
+        return "safeguards.damping_gain_cap_per_s", f"k + cap = {values['k'] + cap:g} 1/s is too stiff for step_s = {dt:g} s"
+    return None
+
+
+def tuned_gains(values, m, r):
+    """Grid point (m, r): eps0 / m (every drag-error pole of Eq. 23 times m), k times r (Eq. 24)."""
+    return {"eps0": values["eps0"] / m, "k": r * values["k"]}
+
+
+def drag_error_poles(values):
+    """Poles of s^3 + alpha1/eps0 s^2 + alpha2/eps0^2 s + alpha3/eps0^3 (Eq. 23), 1/s."""
+    e = values["eps0"]
+    return np.roots([1.0, values["alpha1"] / e, values["alpha2"] / e**2, values["alpha3"] / e**3])
+
+
+def describe_gains(params):
+    return f"eps0 {params['eps0']:.4g} s, k {params['k']:.4g} 1/s"
+
+
+LAW = Law(
+    name="nussbaum",
+    label="Nussbaum law (paper)",
+    source="Yan, He & Wei, Eq. (19), (22)-(24)",
+    command=command,
+    monitor="max_abs_nussbaum_x",
+    derivatives=derivatives,
+    activate=activate,
+    project=project,
+    parameters=PARAMETERS,
+    states=STATES,
+    diagnostics=DIAGNOSTICS,
+    check_parameters=check_parameters,
+    observer=True,
+    uses=("observer", "safeguards"),
+    color="tab:blue",
+    tuning=Tuning(tuned_gains, drag_error_poles, describe_gains,
+                  "eps0 = eps0_0 / m, k = r k_0 (bandwidth x m, Eq. 24 gain k x r)", "gain k"),
+    default_campaign=True,
+)

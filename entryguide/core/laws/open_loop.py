@@ -8,24 +8,16 @@ import math
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Param, parameter_slot
 
-NAME = "open-loop"
-LABEL = "open loop"
-SOURCE = "a constant bank, or the reference bank history"
-FEEDBACK = False
-IDEALISED = False
-CONFIG = False
-CYCLE_PARAMETER = None
 PARAMETERS = (
     Param("mode", 1.0, 0.0, 1.0, "-", "0: constant bank_deg; 1: the reference bank history"),
     Param("bank_deg", 0.0, 0.0, 180.0, "deg", "constant bank (mode 0)", si=math.pi / 180.0),
 )
 STATES = ()
 DIAGNOSTICS = ()
-MONITOR = None
-P_MODE = ly.P_LAW0 + 0
-P_BANK = ly.P_LAW0 + 1
+P_MODE = parameter_slot(PARAMETERS, "mode")
+P_BANK = parameter_slot(PARAMETERS, "bank_deg")
 
 
 @njit
@@ -34,3 +26,20 @@ def command(t, y, meas, prm, tab, aux):
     if prm[P_MODE] == 0.0:
         demand = math.cos(prm[P_BANK])
     return demand
+
+
+def constant_bank(bank_deg):
+    """The parameters that fly the constant bank ``bank_deg`` (deg) from the entry interface."""
+    return {"mode": 0.0, "bank_deg": bank_deg}
+
+
+LAW = Law(
+    name="open-loop",
+    label="open loop",
+    source="a constant bank, or the reference bank history",
+    command=command,
+    feedback=False,
+    configurable=False,
+    parameters=PARAMETERS,
+    constant_bank=constant_bank,
+)

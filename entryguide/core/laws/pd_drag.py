@@ -9,24 +9,16 @@ reference bank.  No states, nothing to reset: the whole law is ``command``.
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.drag import drag_rate_p
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Param, parameter_slot
 
-NAME = "pd-drag"
-LABEL = "PD drag-error law (example)"
-SOURCE = "linearised drag tracking about the reference bank (README, Adding a law)"
-FEEDBACK = True
-IDEALISED = False
-CONFIG = True
-CYCLE_PARAMETER = None
 PARAMETERS = (
     Param("kp_per_s2", 0.071, 0.0, 1e6, "1/s^2", "drag-error gain", lo_open=True),
     Param("kd_per_s", 0.305, 0.0, 1e6, "1/s", "drag-rate-error gain", lo_open=True),
 )
 STATES = ()
 DIAGNOSTICS = ()
-MONITOR = None
-P_KP = ly.P_LAW0 + 0
-P_KD = ly.P_LAW0 + 1
+P_KP = parameter_slot(PARAMETERS, "kp_per_s2")
+P_KD = parameter_slot(PARAMETERS, "kd_per_s")
 
 
 @njit
@@ -34,3 +26,12 @@ def command(t, y, meas, prm, tab, aux):
     p = drag_rate_p(meas[ly.M_DRAG], meas[ly.M_V], meas[ly.M_GAMMA], meas[ly.M_G], prm[ly.P_HS])  # Eq. (13)
     rate_error = p - meas[ly.M_DRAG_RATE_REF]
     return meas[ly.M_COS_REF] - (prm[P_KP] * meas[ly.M_X1] + prm[P_KD] * rate_error) / meas[ly.M_G0]
+
+
+LAW = Law(
+    name="pd-drag",
+    label="PD drag-error law (example)",
+    source="linearised drag tracking about the reference bank (README, Adding a law)",
+    command=command,
+    parameters=PARAMETERS,
+)

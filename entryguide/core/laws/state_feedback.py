@@ -25,15 +25,8 @@ on at ``safeguards.activation_drag_ms2``, as for the paper's law.
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.guidance import virtual_control_gstar
-from entryguide.core.laws.base import Param
+from entryguide.core.laws.base import Law, Param, diagnostic_slot, parameter_slot, state_slot
 
-NAME = "state-feedback"
-LABEL = "State feedback, true drag rate"
-SOURCE = "Yan, He & Wei, Eq. (23) with the true drag rate for x2_hat"
-FEEDBACK = True
-IDEALISED = True
-CONFIG = True
-CYCLE_PARAMETER = None
 PARAMETERS = (
     Param("alpha1", None, 0.0, 1e6, "-", "a (omit: [nussbaum] alpha1)", lo_open=True),
     Param("alpha2", None, 0.0, 1e6, "-", "b (omit: [nussbaum] alpha2)", lo_open=True),
@@ -42,14 +35,13 @@ PARAMETERS = (
 )
 STATES = ("x0_integral_ms",)
 DIAGNOSTICS = ("gstar", "gstar_raw")
-MONITOR = None
-Y_X0 = ly.Y_LAW0 + 0  # integral of the drag error x0 = int (D - D*) dt, m/s
-P_ALPHA1 = ly.P_LAW0 + 0
-P_ALPHA2 = ly.P_LAW0 + 1
-P_ALPHA3 = ly.P_LAW0 + 2
-P_EPS0 = ly.P_LAW0 + 3
-A_GSTAR = ly.A_LAW0 + 0  # g* after the demand limit, -
-A_GSTAR_RAW = ly.A_LAW0 + 1  # g* before the demand limit, -
+Y_X0 = state_slot(STATES, "x0_integral_ms")  # integral of the drag error x0 = int (D - D*) dt, m/s
+P_ALPHA1 = parameter_slot(PARAMETERS, "alpha1")
+P_ALPHA2 = parameter_slot(PARAMETERS, "alpha2")
+P_ALPHA3 = parameter_slot(PARAMETERS, "alpha3")
+P_EPS0 = parameter_slot(PARAMETERS, "eps0")
+A_GSTAR = diagnostic_slot(DIAGNOSTICS, "gstar")  # g* after the demand limit, -
+A_GSTAR_RAW = diagnostic_slot(DIAGNOSTICS, "gstar_raw")  # g* before the demand limit, -
 
 
 def derived_default(name, setup):
@@ -99,3 +91,20 @@ def derivatives(t, y, meas, prm, tab, dy, aux):
 def activate(t, y, meas, prm, tab, aux):
     """The integral starts at zero when the feedback switches on."""
     y[Y_X0] = 0.0
+
+
+LAW = Law(
+    name="state-feedback",
+    label="State feedback, true drag rate",
+    source="Yan, He & Wei, Eq. (23) with the true drag rate for x2_hat",
+    command=command,
+    idealised=True,
+    derivatives=derivatives,
+    activate=activate,
+    parameters=PARAMETERS,
+    states=STATES,
+    diagnostics=DIAGNOSTICS,
+    derived_default=derived_default,
+    check_parameters=check_parameters,
+    uses=("safeguards",),
+)

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 
+from entryguide.laws import get as get_law
 from entryguide.model import Factors, Setup
 from entryguide.reference import Reference
 
@@ -75,7 +76,8 @@ class PlainLoop:
         nu, ob = setup.nussbaum, setup.observer
         self.a1, self.a2, self.a3, self.e0 = nu.alpha1, nu.alpha2, nu.alpha3, nu.eps0
         self.h1, self.h2, self.eps = ob.h1, ob.h2, ob.observer_gain_eps
-        self.k1, self.k2 = setup.hgogl_gains()
+        gains = get_law("hgogl").resolved(setup)
+        self.k1, self.k2 = gains["k1_per_s2"], gains["k2_per_s"]
         self.sg = sg
 
     # -- plant and drag dynamics ---------------------------------------------------------

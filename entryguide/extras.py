@@ -1,0 +1,88 @@
+"""The flights a comparison adds to a campaign, sequenced in one place: nominal cases, the ideal loop, each
+study's extras.
+
+``compare-laws`` (``entryguide.run_campaign(report=True)``) and ``report --fly-nominal``
+(``entryguide.build_report(fly_nominal=True)``) both call :func:`fly_extras`, with the campaign's
+worker count; the report reads what it stored and flies nothing.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from entryguide.campaign import CampaignError, read_campaign_file
+from entryguide.io import parquet_metadata, write_parquet
+from entryguide.laws import constant_bank_law
+from entryguide.model import Setup
+from entryguide.reference import build_reference
+from entryguide.simulate import fly_entry
+from entryguide.study import ExtrasContext
+from entryguide.variants import Variant, fly_variant_nominals, fly_variants, store_variants, variant_inputs
+
+NOMINAL_DIR = "nominal"
+REFERENCE = "reference"  #: nominal/reference.parquet: the reference bank history flown open loop
+IDEAL_LOOP = "ideal_loop"  #: variants/ideal_loop.parquet: the campaign's laws in the ideal loop, same draws
+
+
+def store_nominal(folder: Path, setup: Setup, laws: list[str]) -> None:
+    """Fly the nominal case of every law (and the reference bank open loop) into folder/nominal/.
+
+    The reference case is the law that flies a constant bank (``Law.constant_bank``) at its default
+    parameters, which fly the reference bank history.
+    """
+    reference = build_reference(setup)
+    step = setup.numerics.record_step_s
+    cases = [(REFERENCE, constant_bank_law().name)] + [(law, law) for law in laws]
+    for name, law in cases:
+        f = fly_entry(setup, law, reference=reference, record_step_s=step)
+        write_parquet(f.trajectory, Path(folder) / NOMINAL_DIR / f"{name}.parquet", {"terminal": f.terminal, "law": law})
+
+
+def load_nominal(folder: Path, laws: list[str]) -> tuple[dict, dict]:
+    """The stored nominal trajectories and terminal values; CampaignError if absent."""
+    trajectories, terminal = {}, {}
+    for name in [REFERENCE] + laws:
+        path = Path(folder) / NOMINAL_DIR / f"{name}.parquet"
+        if not path.exists():
+            raise CampaignError(f"{folder} holds no nominal flight of '{name}' (a montecarlo folder?); "
+                                f"add them with: entryguide report {folder} --fly-nominal")
+        fix = f"fly the nominal cases again with: entryguide report {folder} --fly-nominal"
+        trajectories[name] = read_campaign_file(path, fix)
+        terminal[name] = parquet_metadata(path).get("terminal")
+        if not isinstance(terminal[name], dict):
+            raise CampaignError(f"{path} is damaged (no terminal values); {fix}")
+    return trajectories, terminal
+
+
+def ideal_loop_changes() -> dict:
+    """The changes that make a loop the paper's: continuous law, ideal actuator, fixed bank sign."""
+    return {"guidance": {"cycle_s": 0.0}, "actuator": {"model": "ideal"}, "lateral": {"reversals": False}}
+
+
+def flight_like(setup: Setup) -> bool:
+    """Whether the set-up's loop is not the paper's (a guidance cycle, an actuator or reversals)."""
+    return setup.guidance.cycle_s > 0.0 or setup.actuator.model != "ideal" or setup.lateral.reversals
+
+
+def store_ideal_loop(folder: Path, config, fingerprint: str, workers: int = 1) -> None:
+    """For a flight-like loop: fly the campaign's laws in the paper's ideal loop on the same draws."""
+    setup, reference, draws, inputs = variant_inputs(config)
+    variants = [Variant(law, f"{law}, ideal loop", law, ideal_loop_changes()) for law in config.montecarlo.laws]
+    flown = fly_variants(variants, setup, reference, draws, inputs, workers)
+    nominal = fly_variant_nominals(variants, config.setup, reference)
+    store_variants(folder, flown, variants, nominal, fingerprint, name=IDEAL_LOOP)
+
+
+def fly_extras(folder: Path, plan, workers: int, studies=(), say=lambda message: None) -> None:
+    """Fly and store everything a comparison report shows beyond the campaign itself, on ``workers`` processes:
+    the nominal flight of every law, the same laws in the ideal loop (for a flight-like loop), and the extra
+    flights of every study that applies to the campaign's laws."""
+    config, laws = plan.config, list(plan.laws)
+    say("nominal flights: every law and the reference bank, undispersed")
+    store_nominal(folder, config.setup, laws)  # single-case observer epsilon
+    if flight_like(config.setup):
+        say("what realism costs: the same laws in the paper's ideal loop, on the same draws")
+        store_ideal_loop(folder, config, plan.fingerprint, workers)
+    ctx = ExtrasContext(Path(folder), config, plan.fingerprint, workers, say)
+    for study in studies:
+        if study.applies(laws):
+            study.fly(ctx)

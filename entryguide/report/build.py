@@ -1,0 +1,135 @@
+"""Build the comparison report of a finished campaign folder: it renders, it flies nothing."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from entryguide import laws as registry
+from entryguide.campaign import load_campaign
+from entryguide.extras import load_nominal
+from entryguide.io import write_text
+from entryguide.provenance import describe
+from entryguide.report.figures import draw_figures
+from entryguide.report.render import Block, fmt, to_html, to_markdown
+from entryguide.report.sections import (
+    bounds_blocks,
+    config_toml,
+    dispersion_rows,
+    lateral_blocks,
+    law_parameters_text,
+    loop_text,
+    realism_blocks,
+    sensitivity_blocks,
+    table3_blocks,
+)
+from entryguide.stats import CAMPAIGN_STATUSES, QUANTITIES, law_heading, paired_differences, summary_table
+from entryguide.study import ReportContext
+
+
+def build_report(folder: Path, command: str = "", studies=()) -> Path:
+    """Write report.md, report.html, config.toml and the figures into a finished campaign folder.
+
+    Nothing is flown: the nominal flights come from folder/nominal/, the ideal loop and each study's
+    extras from folder/variants/ (all written by :func:`entryguide.extras.fly_extras`).  ``studies``:
+    the registered studies; those that apply to the campaign's laws add their published statistics,
+    figures and sections.
+    """
+    folder = Path(folder)
+    plan, runs, manifest = load_campaign(folder)
+    config = plan.config
+    laws = list(plan.laws)
+    setup = config.setup
+    ref_info = manifest["reference"]  # the reference designed when the campaign was flown
+    applying = [s for s in studies if s.applies(laws)]
+    nominal, nominal_terminal = load_nominal(folder, laws)
+    summary = summary_table(runs, laws)
+    write_text(config_toml(config), folder / "config.toml")
+    figs = [f for s in applying for f in s.figures(folder, nominal, laws)] + draw_figures(folder, setup, nominal, runs,
+                                                                                           laws)
+
+    mc = config.montecarlo
+    e, t, pl, ve, ob, sg = setup.entry, setup.targets, setup.planet, setup.vehicle, setup.observer, setup.safeguards
+    uses = {section for law in laws for section in registry.get(law).law.uses}
+    b: list[Block] = [Block("h1", "entryguide comparison report")]
+    b.append(Block("p", f"Laws compared: {', '.join(f'`{x}`' for x in laws)}. {mc.runs} paired Monte Carlo runs per law "
+                        f"(every law flies the same draws), root seed {mc.seed}, sampling `{mc.sampling}`, "
+                        f"fixed-step RK4 with step {setup.numerics.step_s} s. Flown by {describe(manifest)}."))
+    b.append(Block("p", "Reproduce: the campaign was flown by"))
+    b.append(Block("code", manifest.get("command") or "(command not recorded)"))
+    b.append(Block("p", "and flies again from the resolved configuration saved beside this report:"))
+    b.append(Block("code", f"entryguide compare-laws --config config.toml --out <new folder>  "
+                           f"# laws {' '.join('--law ' + x for x in laws)}"))
+    if command:
+        b.append(Block("p", f"This report was built by `{command}`."))
+
+    b.append(Block("h2", "Set-up"))
+    b.append(Block("table", rows=[
+        ["Quantity", "Value"],
+        ["planet", f"r0 {pl.radius_km:g} km, mu {pl.mu_m3s2:g} m^3/s^2, rho0 {pl.density_ref_kgm3:g} kg/m^3, "
+                   f"hs {pl.scale_height_m:g} m (spherical, non-rotating, exponential atmosphere)"],
+        ["vehicle", f"ballistic coefficient {ve.ballistic_coefficient_kgm2:g} kg/m^2, L/D {ve.lift_to_drag:g}, "
+                    "bank 0-180 deg"],
+        ["initial state (Table 1)", f"h {e.altitude_km:g} km, V {e.speed_kms:g} km/s, gamma {e.flight_path_deg:g} deg, "
+                                    f"lon {e.longitude_deg:g} deg, lat {e.latitude_deg:g} deg, heading {e.heading_deg:g} deg"],
+        ["final state (Table 1)", f"V_f {t.speed_final_ms:g} m/s, h_f {t.altitude_final_km:g} km, "
+                                  f"downrange {t.downrange_km:g} km"],
+        ["reference", f"bank linear in speed, {ref_info['bank_at_entry_deg']:.3f} deg at entry to "
+                      f"{ref_info['bank_at_v_final_deg']:.3f} deg at V_f; nominal miss "
+                      f"{ref_info['nominal_downrange_error_km'] * 1e3:.2g} m downrange, "
+                      f"{ref_info['nominal_altitude_error_km'] * 1e3:.2g} m altitude"],
+        *[[f"{law} law", law_parameters_text(setup, law)] for law in laws],
+        ["guidance loop", loop_text(setup)],
+        *([["observer", f"h1 {ob.h1:g}, h2 {ob.h2:g}, eps {ob.observer_gain_eps:g} s (nominal flights), "
+                        f"{mc.observer_gain_eps:g} s (Monte Carlo)"]] if "observer" in uses else []),
+        ["safeguards", f"feedback activation at D >= {sg.activation_drag_ms2:g} m/s^2"
+         + (f", |g*| <= {sg.gstar_max:g}, damping gain cap {sg.damping_gain_cap_per_s:g} 1/s, |X| <= "
+            f"{sg.nussbaum_x_max:g}, dg*/dt filter {sg.gstar_filter_tau_s:g} s, dg*/dt `{sg.gstar_rate}`, observer "
+            f"input `{sg.observer_input}`" if "safeguards" in uses else "")],
+    ]))
+    b.append(Block("table", rows=dispersion_rows(config)))
+
+    b.append(Block("h2", "Nominal case"))
+    rows = [["Law", "status", "downrange error (km)", "altitude error (km)", "final time (s)", "time in saturation (s)",
+             "max abs drag error (m/s^2)"]]
+    for law in laws:
+        tt = nominal_terminal[law]
+        rows.append([law_heading(law), tt["status"], fmt(tt["downrange_error_km"]), fmt(tt["altitude_error_km"]), fmt(tt["t_final_s"], 2),
+                     fmt(tt["saturation_time_s"], 2), fmt(tt["max_abs_drag_error_ms2"])])
+    b.append(Block("table", rows=rows))
+
+    b.extend(table3_blocks(summary, laws, [(s.title, s.reference_statistics(), s.table3_note()) for s in applying
+                                           if s.reference_statistics()]))
+    rows = [["Law", "runs"] + list(CAMPAIGN_STATUSES)]
+    for law in laws:
+        s = summary[summary["law"] == law].iloc[0]
+        rows.append([law_heading(law), str(s["n_runs"])] + [str(s[f"n_{x}"]) for x in CAMPAIGN_STATUSES])
+    b.append(Block("table", rows=rows))
+
+    if len(laws) > 1:
+        b.append(Block("h2", "Paired differences between laws"))
+        b.append(Block("p", "Run by run on the same draws (both laws `ok`): mean of (first law - second law) with a 95 % "
+                            "t confidence interval; *first better* is the share of runs where the first law's absolute "
+                            "error is smaller." + (" With more than three laws, each law against the first."
+                                                   if len(laws) > 3 else "")))
+        rows = [["Pair", "quantity", "n", "mean difference (km)", "95 % CI (km)", "first better"]]
+        for d in paired_differences(runs, laws, against=laws[0] if len(laws) > 3 else None):
+            label = f"abs({QUANTITIES[d['quantity']]})" if d["absolute"] else QUANTITIES[d["quantity"]]
+            rows.append([f"{d['a']} - {d['b']}", label, str(d["n"]), fmt(d["mean"]),
+                         f"[{fmt(d['ci_low'])}, {fmt(d['ci_high'])}]", fmt(d["a_better"], 3)])
+        b.append(Block("table", rows=rows))
+
+    b.extend(sensitivity_blocks(config, runs, laws))
+    b.extend(lateral_blocks(summary, laws, setup))
+    b.extend(realism_blocks(folder, plan, runs, laws))
+    b.extend(bounds_blocks(runs, laws, figs, requested=config.montecarlo.bounds))
+    ctx = ReportContext(folder, plan, runs, summary, nominal_terminal, figs)
+    for study in applying:
+        b.extend(study.sections(ctx))
+
+    b.append(Block("h2", "Figures"))
+    for name, caption in figs:
+        if name not in ("fig9_bounds.png", "fig10_excess.png"):  # shown in "What bounds the miss"
+            b.append(Block("figure", caption, path=name))
+
+    write_text(to_markdown(b), folder / "report.md")
+    write_text(to_html(b, folder), folder / "report.html")
+    return folder / "report.md"

@@ -1,0 +1,209 @@
+"""The report's figures of a campaign: nominal flights, Monte Carlo scatter and histograms, the bounds.
+
+Any set of laws: colours come from each law's specification (``Law.color``), the observer panel shows
+the laws that declare an observer.  A study adds its own figures through its ``figures`` hook.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from entryguide import laws as registry
+from entryguide.bounds import has_bounds
+from entryguide.model import FACTOR_NAMES, Setup
+from entryguide.stats import QUANTITIES
+
+MAX_SCATTER_RUNS = 5000  # scatter figures show runs 0 to 4999 (the same draws for every law)
+MAX_FACTOR_ROWS = 3  # laws shown in the errors-against-factors figure (two rows each)
+REFERENCE = "reference"
+
+
+def _label(law: str) -> str:
+    """A law's label in figures (the registry's, marked when it is an idealisation)."""
+    return REFERENCE if law == REFERENCE else registry.label(law)
+
+
+def _color(law: str, i: int) -> str:
+    """The law's own colour, else the i-th free one of matplotlib's cycle (C0, C1 left to the first two)."""
+    if law == REFERENCE:
+        return "black"
+    own = registry.get(law).law.color if law in registry.REGISTRY else None
+    return own or f"C{i + 2}"
+
+
+def setup_matplotlib():
+    """matplotlib on the Agg backend with the report's style; returns pyplot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"figure.dpi": 110, "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
+                         "legend.fontsize": 8, "svg.hashsalt": "entryguide"})
+    return plt
+
+
+def save_figure(fig, folder: Path, name: str) -> None:
+    """Write ``fig`` as folder/name (PNG, no creation metadata: the same bytes for the same figure) and close it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(folder / name, metadata={"Software": None})
+    plt.close(fig)
+
+
+def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], runs: pd.DataFrame,
+             laws: list[str]) -> list[tuple[str, str]]:
+    """Draw the figures into ``folder``; (file name, caption) of each."""
+    plt = setup_matplotlib()
+    figs = []
+
+    def save(fig, name, caption):
+        save_figure(fig, folder, name)
+        figs.append((name, caption))
+
+    flown = [REFERENCE] + laws
+
+    def overlay(ax, x, y, ylabel, xlabel="time (s)", which=flown):
+        for i, law in enumerate(which):
+            df = nominal[law]
+            ls = "--" if law == REFERENCE else "-"
+            ax.plot(df[x], df[y], ls, color=_color(law, i), lw=1.2, label=_label(law))
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.legend(loc="best")
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    overlay(axes[0], "t_s", "drag_ms2", "drag acceleration (m/s^2)", which=laws)
+    ref = nominal[REFERENCE]
+    axes[0].plot(ref["t_s"], ref["drag_ms2"], "k--", lw=1.0, label="reference D*")
+    axes[0].legend(loc="best")
+    overlay(axes[1], "t_s", "v_kms", "velocity (km/s)")
+    save(fig, "fig2_drag_velocity.png", "Nominal case: drag acceleration with its reference, and velocity")
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    overlay(axes[0], "t_s", "h_km", "altitude (km)")
+    for i, law in enumerate(laws):
+        df = nominal[law]
+        s_ref = np.interp(df["t_s"], ref["t_s"], ref["downrange_km"])
+        axes[1].plot(df["t_s"], df["downrange_km"] - s_ref, color=_color(law, i), lw=1.2,
+                     label=_label(law))
+    axes[1].set_xlabel("time (s)")
+    axes[1].set_ylabel("downrange minus reference\ndownrange at equal time (km)")
+    axes[1].legend(loc="best")
+    ends = []
+    for law in laws:
+        df = nominal[law]
+        equal_time = df["downrange_km"].iloc[-1] - np.interp(df["t_s"].iloc[-1], ref["t_s"], ref["downrange_km"])
+        ends.append(f"{_label(law)} {equal_time * 1e3:+.1f} m at equal time, "
+                    f"{df['downrange_error_km'].iloc[-1] * 1e3:+.1f} m against the target")
+    save(fig, "fig3_altitude_downrange_error.png",
+         "Nominal case: altitude, and downrange minus the reference's downrange at the same time, which is not the "
+         f"downrange error at V_f of the nominal table (at V_f: {'; '.join(ends)})")
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    overlay(axes[0], "t_s", "bank_deg", "bank angle (deg)")
+    lowest = min(float(nominal[law]["bank_deg"].min()) for law in flown)
+    axes[0].set_ylim(min(-5.0, lowest - 5.0), 185)  # reversals fly negative banks
+    overlay(axes[1], "t_s", "gamma_deg", "flight-path angle (deg)")
+    save(fig, "fig4_bank_gamma.png", "Nominal case: bank angle and flight-path angle")
+
+    observed = [law for law in laws if registry.get(law).law.observer]  # the observer panel: laws with one
+    fig, axes = plt.subplots(1, 2 if observed else 1, figsize=(10 if observed else 5.5, 3.6), squeeze=False)
+    overlay(axes[0, 0], "t_s", "drag_rate_ms3", "drag rate (m/s^3)", which=laws)
+    for law in observed:
+        df = nominal[law]
+        on = df["feedback_active"].to_numpy()
+        axes[0, 1].plot(df["t_s"][on], (df["drag_rate_hat_ms3"] - df["drag_rate_ms3"])[on],
+                        color=_color(law, laws.index(law)), lw=1.2, label=_label(law))
+    if observed:
+        axes[0, 1].set_xlabel("time (s)")
+        axes[0, 1].set_ylabel("drag-rate estimate error (m/s^3)")
+        axes[0, 1].legend(loc="best")
+    save(fig, "fig5_drag_rate.png", "Nominal case: drag rate" + (", and the drag-rate estimate error of the laws "
+         "with an observer (feedback on)" if observed else ""))
+
+    ok = runs[runs["status"] == "ok"]
+    # scatter plots show the runs below MAX_SCATTER_RUNS (the same draws for every law): their cost stays flat
+    n_runs = int(runs["run"].max()) + 1 if len(runs) else 0
+    scatter = ok[ok["run"] < MAX_SCATTER_RUNS]
+    cut = f" (runs 0-{MAX_SCATTER_RUNS - 1} of {n_runs} shown)" if n_runs > MAX_SCATTER_RUNS else ""
+    ncol = min(len(laws), 4)
+    nrow = -(-len(laws) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 3.8 * nrow), sharex=True, sharey=True, squeeze=False)
+    for ax in axes.flat[len(laws):]:
+        ax.set_visible(False)
+    for i, law in enumerate(laws):
+        sub = scatter[scatter["law"] == law]
+        ax = axes.flat[i]
+        ax.scatter(sub["downrange_error_km"], sub["altitude_error_km"], s=5, alpha=0.6, color=_color(law, i))
+        ax.set_title(f"{_label(law)} ({len(sub)} runs)")
+        ax.set_xlabel("downrange error (km)")
+        ax.set_ylabel("altitude error (km)")
+    save(fig, "fig6_mc_scatter.png", "Monte Carlo: downrange against altitude error per law (the paper's Figs. 6-7)"
+         + cut)
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for j, q in enumerate(QUANTITIES):
+        data = [ok[ok["law"] == law][q].to_numpy() for law in laws]
+        allv = np.concatenate(data) if data else np.zeros(1)
+        bins = np.linspace(allv.min(), allv.max(), 41) if allv.size and allv.min() < allv.max() else 10
+        for i, law in enumerate(laws):
+            axes[j].hist(data[i], bins=bins, histtype="step", lw=1.4, color=_color(law, i),
+                         label=_label(law))
+        axes[j].set_xlabel(QUANTITIES[q])
+        axes[j].set_ylabel("runs")
+        axes[j].legend(loc="best")
+    save(fig, "fig7_mc_histograms.png", "Monte Carlo: histograms of the terminal errors")
+
+    # one row per (quantity, law), so that no law hides another (the campaign's first three laws)
+    shown = laws[:MAX_FACTOR_ROWS]
+    fig, axes = plt.subplots(2 * len(shown), 4, figsize=(13, 2.6 * 2 * len(shown)), sharey="row", squeeze=False)
+    for c, name in enumerate(FACTOR_NAMES):
+        for r, q in enumerate(QUANTITIES):
+            for i, law in enumerate(shown):
+                ax = axes[r * len(shown) + i, c]
+                sub = scatter[scatter["law"] == law]
+                ax.scatter(sub[f"{name}_factor"], sub[q], s=3, alpha=0.5, color=_color(law, laws.index(law)))
+                if r == len(QUANTITIES) - 1 and i == len(shown) - 1:
+                    ax.set_xlabel(f"{name} factor (-)")
+                if c == 0:
+                    ax.set_ylabel(f"{QUANTITIES[q]}\n{_label(law)}")
+    save(fig, "fig8_mc_error_vs_factors.png", "Monte Carlo: terminal errors against each dispersion factor "
+         "(one row per law and error" + ("" if len(shown) == len(laws) else f"; {', '.join(shown)} of the "
+                                          f"{len(laws)} laws") + ")" + cut)
+    if has_bounds(runs):
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+        for i, law in enumerate(laws):
+            sub = scatter[scatter["law"] == law]
+            axes[0].scatter(sub["altitude_floor_km"], sub["altitude_error_km"], s=4, alpha=0.5, color=_color(law, i),
+                            label=_label(law))
+            axes[1].scatter(sub["downrange_bound_km"], sub["downrange_error_km"], s=4, alpha=0.5,
+                            color=_color(law, i), label=_label(law))
+        lim = np.array([ok["altitude_floor_km"].min(), ok["altitude_floor_km"].max()])
+        axes[0].plot(lim, lim, "k--", lw=1.0, label="error = floor")
+        axes[0].set_xlabel("altitude floor: error of an exact drag tracker (km)")
+        axes[0].set_ylabel("altitude error (km)")
+        lo = min(ok["downrange_bound_km"].min(), 0.0)
+        axes[1].plot([lo, 0.0], [lo, 0.0], "k--", lw=1.0, label="error = bound")
+        axes[1].set_xlabel("downrange bound: error left for the best bank history (km)")
+        axes[1].set_ylabel("downrange error (km)")
+        for ax in axes:
+            ax.legend(loc="best", markerscale=3)
+        save(fig, "fig9_bounds.png", "What bounds the miss: altitude error against the altitude floor, and downrange "
+             "error against the downrange bound (0 for reachable draws; for a draw that falls short, bound < 0, no bank "
+             "history ends above the dashed line)" + cut)
+        fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(laws) + 2.0), 4.2))
+        data = [ok[ok["law"] == law]["downrange_excess_km"].to_numpy() for law in laws]
+        ax.boxplot(data, whis=(1, 99), showfliers=True, flierprops={"markersize": 2})
+        ax.set_xticks(range(1, len(laws) + 1), [_label(law) for law in laws], rotation=25, ha="right")
+        ax.set_yscale("symlog", linthresh=0.1)
+        values = np.concatenate([d for d in data if len(d)]) if any(len(d) for d in data) else np.zeros(1)
+        ax.set_ylim(min(-0.02, 1.5 * values.min()), max(1.0, 2.0 * values.max()))
+        ax.set_ylabel("downrange miss beyond the bound (km)")
+        save(fig, "fig10_excess.png", "Downrange miss beyond the per-draw bound, per law (box: quartiles, whiskers: 1st "
+             "and 99th percentiles; symmetric-log scale, linear within 0.1 km): what a better bank history could "
+             "still have removed")
+    return figs

@@ -1,0 +1,293 @@
+"""The report's sections that hold for any set of laws: set-up, nominal case, Table 3, statuses, paired
+differences, sensitivity, lateral channel, what realism costs, what bounds the miss.
+
+Each returns a list of :class:`~entryguide.report.render.Block`; none flies anything.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from entryguide.bounds import has_bounds
+from entryguide.config import config_to_dict
+from entryguide.extras import IDEAL_LOOP, flight_like
+from entryguide.io import dumps_toml
+from entryguide.model import FACTOR_NAMES, Setup
+from entryguide.report.render import Block, fmt
+from entryguide.stats import QUANTITIES, STATISTICS, law_heading
+from entryguide.variants import load_variants, same_runs
+
+
+def law_parameters_text(setup: Setup, law: str) -> str:
+    """A law's resolved parameters (config units), for the set-up table."""
+    from entryguide import laws as registry
+
+    spec = registry.get(law)
+    values = spec.resolved(setup)
+    units = {p.name: p.unit for p in spec.law.parameters}
+    text = ", ".join(f"{k} {v:.6g}" for k, v in values.items() if k in units)
+    return (text or "no parameters") + (" (an idealisation)" if spec.idealised else "")
+
+
+def loop_text(setup: Setup) -> str:
+    g, a, la = setup.guidance, setup.actuator, setup.lateral
+    cycle = f"sampled at {g.cycle_s:g} s, command held" if g.cycle_s > 0 else "continuous (the paper)"
+    act = ("ideal (the paper)" if a.model == "ideal" else
+           f"second order, kp {a.kp_per_s2:g} 1/s^2, kd {a.kd_per_s:g} 1/s, {a.rate_max_degs:g} deg/s, "
+           f"{a.accel_max_degs2:g} deg/s^2")
+    lat = (f"reversals on (K {la.deadband_gain:g}, y_min {la.deadband_min_km:g} km, |bank| >= {la.min_bank_deg:g} deg)"
+           if la.reversals else "no reversals (the paper)")
+    return f"law {cycle}; actuator {act}; {lat}"
+
+
+def dispersion_rows(config) -> list[list[str]]:
+    """Every dispersed quantity with its distribution (the paper's Table 2 first), the atmosphere and the sensors."""
+    from entryguide.model import DISPERSED
+
+    rows = [["Dispersion", "distribution", "bounds or moments"]]
+    for spec in DISPERSED:
+        if spec.name not in config.dispersions:
+            continue
+        d, u = config.dispersions[spec.name], spec.unit
+        lo, hi, mean, sigma = (getattr(d, f"{k}_{u}") for k in ("low", "high", "mean", "sigma"))
+        unit = {"pct": "%", "ms": "m/s", "ms2": "m/s^2"}.get(u, u)
+        if d.distribution == "uniform":
+            text = f"[{lo:g}, {hi:g}] {unit}"
+        elif d.distribution == "normal":
+            text = f"mean {mean:g}, sigma {sigma:g} {unit}"
+        else:
+            text = f"mean {mean:g}, sigma {sigma:g}, truncated to [{lo:g}, {hi:g}] {unit}"
+        label = f"{spec.name} deviation" if spec.name in FACTOR_NAMES else f"{spec.doc}"
+        rows.append([label, d.distribution, text])
+    atm = config.atmosphere
+    if atm.model == "gauss-markov":
+        rows.append(["density shape", "Gauss-Markov in altitude",
+                     f"sigma {atm.sigma_pct:g} %, correlation length {atm.correlation_km:g} km, nodes every "
+                     f"{atm.grid_km:g} km"])
+    elif atm.model == "profiles":
+        rows.append(["density shape", "profiles from a file, one drawn per run", Path(atm.file).name])
+    s = config.sensors
+    if s.drag_noise_ms2 > 0 or s.lift_noise_ms2 > 0:
+        rows.append(["accelerometer noise", "white, per guidance cycle",
+                     f"sigma {s.drag_noise_ms2:g} (drag), {s.lift_noise_ms2:g} (lift) m/s^2"])
+    return rows
+
+
+def config_toml(config) -> str:
+    """The resolved configuration as TOML (loads back to the same configuration)."""
+    return dumps_toml(config_to_dict(config), "resolved configuration of this campaign (entryguide --config accepts it)")
+
+
+def table3_blocks(summary: pd.DataFrame, laws: list[str], published=(), ) -> list[Block]:
+    """Table 3 layout, one table per error: per law our statistics of the signed error and of its absolute value,
+    and beside them each study's published statistics of that law (``published``: (label, {(law, quantity):
+    {statistic: value}}, note) per study that applies)."""
+    b = [Block("h2", "Monte Carlo statistics (Table 3 layout)")]
+    text = "Over the runs that reached V_f (status `ok`): for each error and law, our statistics of the signed error " \
+           "and of its absolute value"
+    notes = [note for _, _, note in published if note]
+    b.append(Block("p", text + ("; beside them, as printed, the published statistics of " +
+                                ", ".join(f"*{label}*" for label, _, _ in published) if published else "") + ". "
+                   + " ".join(notes)))
+    keys = tuple(STATISTICS)
+    for q in QUANTITIES:
+        rows = [["Law", "error"] + [STATISTICS[k] for k in keys]]
+        for law in laws:
+            rows.append([law_heading(law), "signed"] + [fmt(summary_row(summary, law, q)[k]) for k in keys])
+            rows.append([law_heading(law), "absolute"] + [fmt(summary_row(summary, law, "abs_" + q)[k]) for k in keys])
+            for label, stats, _ in published:
+                if (law, q) in stats:
+                    paper = stats[(law, q)]
+                    rows.append([f"{law} ({label})", "as printed"] + [str(paper[k]) if k in paper else "-" for k in keys])
+        b.append(Block("p", f"**{QUANTITIES[q]}**"))
+        b.append(Block("table", rows=rows))
+    return b
+
+
+def summary_row(summary: pd.DataFrame, law: str, quantity: str):
+    return summary[(summary["law"] == law) & (summary["quantity"] == quantity)].iloc[0]
+
+
+def bounds_facts(runs: pd.DataFrame, laws: list[str]) -> dict:
+    """The numbers of "What bounds the miss": per draw (one law's rows) and per law (runs with status ok)."""
+    draws = runs[runs["law"] == laws[0]]
+    bound = draws["downrange_bound_km"].to_numpy()
+    facts = {
+        "n_draws": len(draws),
+        "floor_std_km": float(np.std(draws["altitude_floor_km"], ddof=1)),
+        "floor_min_km": float(draws["altitude_floor_km"].min()),
+        "floor_max_km": float(draws["altitude_floor_km"].max()),
+        "n_unreachable": int(np.sum(bound != 0.0)),
+        "unreachable_share": float(np.mean(bound != 0.0)),
+        "worst_shortfall_km": float(min(bound.min(), 0.0)),
+        "worst_overshoot_km": float(max(bound.max(), 0.0)),
+        "lift_up_not_ok": int((draws["lift_up_status"] != "ok").sum()),
+        "laws": {},
+    }
+    for law in laws:
+        ok = runs[(runs["law"] == law) & (runs["status"] == "ok")]
+        alt, floor = ok["altitude_error_km"].to_numpy(), ok["altitude_floor_km"].to_numpy()
+        res, ex = ok["altitude_residual_km"].to_numpy(), ok["downrange_excess_km"].to_numpy()
+        facts["laws"][law] = {
+            "n_ok": len(ok),
+            "altitude_std_km": float(np.std(alt, ddof=1)) if len(ok) > 1 else math.nan,
+            "floor_correlation": float(np.corrcoef(alt, floor)[0, 1]) if len(ok) > 2 else math.nan,
+            "residual_mean_km": float(np.mean(res)) if len(ok) else math.nan,
+            "residual_std_km": float(np.std(res, ddof=1)) if len(ok) > 1 else math.nan,
+            "excess_median_km": float(np.median(ex)) if len(ok) else math.nan,
+            "excess_p90_km": float(np.percentile(ex, 90)) if len(ok) else math.nan,
+            "excess_p99_km": float(np.percentile(ex, 99)) if len(ok) else math.nan,
+            "downrange_std_km": float(np.std(ok["downrange_error_km"], ddof=1)) if len(ok) > 1 else math.nan,
+            "saturation_mean_s": float(np.mean(ok["saturation_time_s"])) if len(ok) else math.nan,
+        }
+    return facts
+
+
+def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bool) -> list[Block]:
+    """``requested``: the campaign's ``[montecarlo] bounds`` (without them, say why they are missing)."""
+    b = [Block("h2", "What bounds the miss")]
+    if not has_bounds(runs):
+        b.append(Block("p", "This campaign was flown without the per-draw bounds (`[montecarlo] bounds = false`); "
+                            "fly it with `bounds = true` to see them." if not requested else
+                            "This campaign was flown before the per-draw bounds existed; fly it again to see them."))
+        return b
+    fx = bounds_facts(runs, laws)
+    b.append(Block("p", "Two limits hold for every draw whatever the law (`entryguide.bounds`). *Altitude floor*: a "
+                        "vehicle that tracks the reference drag exactly reaches V_f with the reference's drag, so, in "
+                        "the exponential atmosphere, at an altitude shifted by hs ln(k_rho k_CD / k_m) (the density, "
+                        "C_D and mass factors). *Downrange bound*: the same dispersed vehicle flown at constant bank 0 "
+                        "(full lift up) and 180 deg (full lift down) from entry brackets the downrange it can reach at "
+                        "V_f; a target outside the bracket leaves a shortfall (or overshoot) that no bank history "
+                        "removes. Two open-loop flights per draw, flown once and shared by every law."))
+    b.append(Block("p", f"On these {fx['n_draws']} draws the floor alone has a standard deviation of "
+                        f"{fx['floor_std_km']:.2f} km (from {fx['floor_min_km']:+.2f} to {fx['floor_max_km']:+.2f} km). "
+                        + (f"{fx['n_unreachable']} draw{'' if fx['n_unreachable'] == 1 else 's'} "
+                           f"({fx['unreachable_share'] * 100:.1f} %) cannot reach the target "
+                           f"downrange even flying full lift up from entry, by up to {-fx['worst_shortfall_km']:.1f} km"
+                           if fx["n_unreachable"] else "Every draw can reach the target downrange")
+                        + (f" ({fx['lift_up_not_ok']} lift-up flights did not end at V_f)" if fx["lift_up_not_ok"] else "")
+                        + (f"; the largest overshoot flying full lift down is {fx['worst_overshoot_km']:.1f} km"
+                           if fx["worst_overshoot_km"] > 0 else "; no draw overshoots flying full lift down") + "."))
+    rows = [["Law", "altitude error std (km)", "correlation with the floor", "altitude error minus floor: mean (km)",
+             "std (km)", "downrange miss beyond the bound: median (km)", "p90 (km)", "p99 (km)",
+             "unreachable draws"]]
+    for law in laws:
+        lf = fx["laws"][law]
+        rows.append([law_heading(law), fmt(lf["altitude_std_km"], 3), fmt(lf["floor_correlation"], 3), fmt(lf["residual_mean_km"], 3),
+                     fmt(lf["residual_std_km"], 3), fmt(lf["excess_median_km"], 2), fmt(lf["excess_p90_km"], 2),
+                     fmt(lf["excess_p99_km"], 2), f"{fx['unreachable_share'] * 100:.1f} %"])
+    b.append(Block("table", rows=rows))
+    text = []
+    for law in laws:
+        lf = fx["laws"][law]
+        text.append(f"`{law}`: altitude error std {lf['altitude_std_km']:.2f} km, correlation {lf['floor_correlation']:.3f} "
+                    f"with the floor, residual std {lf['residual_std_km']:.2f} km")
+    b.append(Block("p", "; ".join(text) + ". A small altitude spread is not better tracking: the residual over the floor "
+                        "measures the tracking, the floor the physics. The downrange miss beyond the bound is what a "
+                        "better bank history could still have removed."))
+    for name, caption in figs:
+        if name in ("fig9_bounds.png", "fig10_excess.png"):
+            b.append(Block("figure", caption, path=name))
+    return b
+
+
+def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """What the flight-like loop costs each law: its figures beside those of the ideal loop on the same draws."""
+    setup = plan.config.setup
+    if not flight_like(setup):
+        return []
+    b = [Block("h2", "What realism costs")]
+    stored = load_variants(folder, IDEAL_LOOP)
+    if stored is None:
+        b.append(Block("p", f"The ideal-loop flights were not flown for this folder; `entryguide report {folder} "
+                            "--fly-nominal` flies them."))
+        return b
+    flown, _, _, fingerprint = stored
+    loop = (f"guidance cycle {setup.guidance.cycle_s:g} s, actuator `{setup.actuator.model}`"
+            + (f" ({setup.actuator.rate_max_degs:g} deg/s, {setup.actuator.accel_max_degs2:g} deg/s^2)"
+               if setup.actuator.model != "ideal" else "")
+            + f", reversals {'on' if setup.lateral.reversals else 'off'}")
+    b.append(Block("p", f"Each law flown in this campaign's loop ({loop}) and, on the same draws, in the paper's ideal "
+                        "loop (continuous law, ideal actuator, fixed bank sign); statistics over runs with status "
+                        "`ok`." + ("" if fingerprint == plan.fingerprint else " (Flown for another plan of this folder.)")))
+    rows = [["Law", "loop", "runs ok", "downrange mean (km)", "downrange std (km)", "abs downrange p99 (km)",
+             "altitude mean (km)", "altitude std (km)", "mean time in saturation (s)", "abs crossrange p99 (km)"]]
+    runs = same_runs(runs, flown)  # the ideal loop flew the campaign's first VARIANT_RUNS draws
+    if len(runs["run"].unique()) < plan.runs:
+        b.append(Block("p", f"Both loops over the campaign's first {len(runs['run'].unique())} of {plan.runs} draws "
+                            "(the ideal loop flies at most that many)."))
+    for law in laws:
+        for label, sub in (("this campaign", runs[runs["law"] == law]), ("ideal", flown[flown["variant"] == law])):
+            ok = sub[sub["status"] == "ok"]
+            dr, alt = ok["downrange_error_km"].to_numpy(), ok["altitude_error_km"].to_numpy()
+            rows.append([law_heading(law), label, f"{len(ok)}/{len(sub)}",
+                         fmt(np.mean(dr) if len(dr) else math.nan, 2), fmt(np.std(dr, ddof=1) if len(dr) > 1 else math.nan, 2),
+                         fmt(np.percentile(np.abs(dr), 99) if len(dr) else math.nan, 2),
+                         fmt(np.mean(alt) if len(alt) else math.nan, 3),
+                         fmt(np.std(alt, ddof=1) if len(alt) > 1 else math.nan, 3),
+                         fmt(ok["saturation_time_s"].mean(), 1),
+                         fmt(np.percentile(np.abs(ok["crossrange_km"]), 99) if len(ok) else math.nan, 2)])
+    b.append(Block("table", rows=rows))
+    return b
+
+
+def lateral_blocks(summary: pd.DataFrame, laws: list[str], setup: Setup) -> list[Block]:
+    """Crossrange at V_f and bank reversals per law."""
+    if "abs_crossrange_km" not in set(summary["quantity"]):
+        return []
+    b = [Block("h2", "Lateral channel: crossrange and reversals")]
+    la = setup.lateral
+    b.append(Block("p", "Crossrange at V_f from the great circle through the entry point and the target (positive to "
+                        "its right), over runs with status `ok`. " +
+                        (f"Bank reversals are on: the lateral logic of Apollo / MSL reverses when the target's "
+                         f"lateral angle leaves a corridor (L/D)/{la.deadband_gain:g} (v/v_sat)^2 + "
+                         f"{la.deadband_min_km:g} km / r0, |bank| kept in [{la.min_bank_deg:g}, "
+                         f"{180 - la.min_bank_deg:g}] deg." if la.reversals else
+                         "Bank reversals are off (the paper's fixed positive bank sign): the crossrange is not "
+                         "controlled.")))
+    rows = [["Law", "crossrange mean (km)", "std (km)", "abs crossrange median (km)", "p99 (km)", "max (km)",
+             "reversals median", "reversals max"]]
+    for law in laws:
+        xr, axr, rev = (summary_row(summary, law, q) for q in ("crossrange_km", "abs_crossrange_km", "reversals"))
+        rows.append([law_heading(law), fmt(xr["mean"], 3), fmt(xr["std"], 3), fmt(axr["median"], 3), fmt(axr["p99"], 3),
+                     fmt(axr["max"], 3), f"{rev['median']:.0f}", f"{rev['max']:.0f}"])
+    b.append(Block("table", rows=rows))
+    return b
+
+
+def sensitivity_blocks(config, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """Which dispersion drives which miss (entryguide.sensitivity): the ranking per law and error."""
+    from entryguide.sensitivity import regression_indices, sobol_indices
+
+    b = [Block("h2", "Which factor drives the miss")]
+    saltelli = config.montecarlo.sampling == "saltelli"
+    b.append(Block("p", ("First-order and total Sobol indices with 95 % confidence half-widths (SALib, Saltelli "
+                         "design of this campaign), over every draw dimension." if saltelli else
+                         "Standardised regression coefficients (SRC; their squares sum to the linear model's R^2 for "
+                         "independent inputs) and bias-corrected correlation ratios (the share of the variance the "
+                         "input explains alone, nonlinearly), over all runs. A random process (atmosphere shape, "
+                         "noise) has no scalar input here: its share is in 1 - R^2. For Sobol indices fly "
+                         "`sampling = \"saltelli\"` and run `entryguide sensitivity DIR`.")
+                        + " The three largest inputs per error; `entryguide sensitivity DIR` prints all."))
+    rows = [["Law", "error", "method", "largest inputs"]]
+    seed = config.montecarlo.seed % (2**32)
+    for law in laws:
+        table = sobol_indices(config, runs, law, seed) if saltelli else regression_indices(config, runs, law)
+        for output, sub in table.groupby("output", sort=False):
+            if saltelli:
+                sub = sub.sort_values("total", ascending=False).head(3)
+                text = "; ".join(f"{r.input} S1 {fmt(r.first_order, 2)}, ST {fmt(r.total, 2)} +- {fmt(r.total_ci95, 2)}"
+                                 for r in sub.itertuples())
+                method = "Sobol"
+            else:
+                r2 = sub["linear_r2"].iloc[0]
+                sub = sub.sort_values("correlation_ratio", ascending=False).head(3)
+                text = "; ".join(f"{r.input} eta^2 {fmt(r.correlation_ratio, 2)}, SRC {fmt(r.src, 2)}"
+                                 for r in sub.itertuples())
+                method = f"SRC (linear R^2 {fmt(r2, 2)}), eta^2"
+            rows.append([law_heading(law), output, method, text])
+    b.append(Block("table", rows=rows))
+    return b
