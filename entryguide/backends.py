@@ -35,8 +35,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Iterator, Sequence
 
-from entryguide.config import ConfigError
-from entryguide.errors import CampaignError, Error
+from entryguide.errors import CampaignError, ConfigError, Error
 
 BACKENDS = ("local", "dask")
 DASK_INSTALL = 'pip install "entryguide[dask]"'

@@ -552,7 +552,8 @@ def default_folder(prefix: str = "montecarlo") -> Path:
 def plan_with(config: Config, runs: int | None = None, seed: int | None = None, laws: list[str] | None = None,
               save_trajectories: bool = False) -> Plan:
     """A plan from ``config`` with command-line overrides (validated like config values)."""
-    from entryguide.config import ConfigError, build_dataclass, check_design
+    from entryguide.config import build_dataclass, check_design
+    from entryguide.errors import ConfigError
 
     overrides, options = {}, {}
     for key, option, value in (("runs", "--runs", runs), ("seed", "--seed", seed), ("laws", "--law", laws)):

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from entryguide.campaign import CampaignError, read_campaign_file
+from entryguide.campaign import read_campaign_file
+from entryguide.errors import CampaignError
 from entryguide.io import parquet_metadata, write_parquet
 from entryguide.laws import constant_bank_law
 from entryguide.model import Setup

@@ -1,36 +1,29 @@
-"""Equal tuning: both laws' gains searched the same way before they are compared.
+"""Equal tuning: laws' gains searched the same way before they are compared.
 
-The paper flies HGOGL with gains we do not have; ours are a choice (k1 = alpha2/eps0^2,
-k2 = alpha1/eps0).  So that the comparison does not rest on that choice, each law gets the same
-small grid search over its gains, on *tuning draws* apart from the evaluation draws (the campaign's
-seed + 1, at most :data:`TUNING_RUNS` runs), with one objective, :data:`OBJECTIVE_TEXT`; the tuned
-gains of both laws are then flown on the campaign's draws as variants (``variants/tuning.parquet``,
-the search in ``variants/tuning.json``), and ``report`` shows them beside the default gains.
+A comparison of two laws at gains that one side chose says little about the laws.  So each law that
+declares tuning knobs (``Law.tuning``: how a bandwidth multiplier m and a second multiplier r set its
+gains, and where its drag-error poles fall) gets the same small grid search, on *tuning draws* apart
+from the evaluation draws (the campaign's seed + 1, at most :data:`TUNING_RUNS` runs), with one
+objective, :data:`OBJECTIVE_TEXT`; the tuned gains are then flown on the campaign's draws as variants
+(``variants/tuning.parquet``, the search in ``variants/tuning.json``).  Which laws are tuned and how
+the result is judged is a study's choice (e.g. :mod:`entryguide.studies.yan2019.tuning`).
 
-The grid is one set of multipliers for both laws, around the gains they share by default (the
-drag-error poles of Eq. 23 without the integral):
+* m, the bandwidth multiplier, scales every drag-error pole of the law;
+* r, the second multiplier, scales the law's second gain (``Law.tuning.second_name``).
 
-* the bandwidth multiplier m scales every drag-error pole: HGOGL k1 = m^2 k1_0 and k2 = m r k2_0
-  (natural frequency m sqrt(k1_0)); the paper's law eps0 = eps0_0 / m (Eq. 23: the poles are
-  those of s^3 + alpha1 s^2 + alpha2 s + alpha3, divided by eps0);
-* the second multiplier r: HGOGL's damping ratio r zeta_0 (zeta = k2 / (2 sqrt(k1))); the paper's
-  law's gain k (Eq. 24), k = r k_0.
-
-HGOGL's two gains are all it has; the paper's law keeps its pole shape (alpha1..3), tau, gamma_x
-and safeguards.  A grid point is infeasible, and not flown, when the set-up fails
-:func:`entryguide.config.validate_setup` (ranges, Hurwitz matrices, RK4 stability of k + cap) or
-a drag-error pole is too fast for the RK4 step (|lambda| step > RK4_STABLE); it is infeasible
-after flying when it loses a run.
+A grid point is infeasible, and not flown, when the set-up fails
+:func:`entryguide.config.validate_setup` (ranges, Hurwitz matrices, RK4 stability of the law's modes)
+or a drag-error pole is too fast for the RK4 step (|lambda| step > RK4_STABLE); it is infeasible after
+flying when it loses a run.
 
 Why these grids: gains act multiplicatively, so the steps are geometric, and the default gains
 (m = r = 1) are a grid point, so the objective at the default is measured on the same tuning draws.
-The default grid, 7 x 5 points per law, m = 1.5^-2..1.5^4 and r = 2^-2..2^2: from a loop 2.25
-times slower than the default to one 5 times faster, whose drag-error natural frequency (1.3 1/s
-for both laws) stays below the campaign observer's poles (1/0.425 s = 2.4 1/s; a high-gain observer
-must be the faster loop); k and the damping ratio from a quarter to four times theirs.  Both laws get the
-same 35 points: the same search budget.  It is 70 candidates of 200 runs, about 14000 runs, some
-ten seconds on two cores.  :data:`GRIDS` ``"large"`` (17 x 13 per law: half the steps, m up to
-7.6, r from 1/8 to 8) takes a minute or two.
+The default grid, 7 x 5 points per law, m = 1.5^-2..1.5^4 and r = 2^-2..2^2: from a loop 2.25 times
+slower than the default to one 5 times faster (for the paper's laws the drag-error natural frequency
+then stays below the campaign observer's poles: a high-gain observer must be the faster loop), the
+second gain from a quarter to four times its default.  Every law gets the same 35 points: the same
+search budget.  :data:`GRIDS` ``"large"`` (17 x 13 per law: half the steps, m up to 7.6, r from 1/8
+to 8) takes a minute or two.
 """
 from __future__ import annotations
 
@@ -42,10 +35,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from entryguide.config import RK4_STABLE, ConfigError, build_dataclass, validate_setup
+from entryguide.config import RK4_STABLE, build_dataclass, validate_setup
+from entryguide.errors import ConfigError
 from entryguide.model import Config, Setup
 from entryguide.stats import fmt
-from entryguide.variants import Variant, fly_variant_nominals, fly_variants, load_variants, same_runs, store_variants
+from entryguide.variants import Variant, fly_variant_nominals, fly_variants, load_variants, store_variants
 
 TUNING = "tuning"  #: variants/tuning.parquet (the tuned gains on the campaign's draws) and variants/tuning.json
 TUNING_RUNS = 200  #: runs of the tuning draws (at most the campaign's own)
@@ -56,10 +50,10 @@ OBJECTIVE_TEXT = ("the 95th percentile of |downrange error| over the tuning draw
 
 @dataclass(frozen=True)
 class Grid:
-    """Multipliers of the default gains searched for both laws."""
+    """Multipliers of the default gains searched for every tuned law."""
 
     bandwidth: tuple  #: m, multipliers of every drag-error pole
-    second: tuple  #: r, multipliers of HGOGL's damping ratio and of the paper's law's k
+    second: tuple  #: r, multipliers of each law's second gain (Law.tuning.second_name)
 
     def describe(self) -> str:
         return (f"bandwidth x m for m in {{{', '.join(f'{m:.3g}' for m in self.bandwidth)}}}, second gain x r for r "

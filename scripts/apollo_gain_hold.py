@@ -19,7 +19,7 @@ from entryguide.config import load_config
 from entryguide.core.laws.apollo import C_F3, locate, value_at
 from entryguide.simulate import fly_many, law_table, terminal_table
 
-from apollo_figures import CONFIGS
+from law_figures import CONFIGS
 
 
 def main() -> None:

@@ -17,7 +17,8 @@ import time
 
 from entryguide.backends import check_workers
 from entryguide.campaign import plan_with
-from entryguide.config import ConfigError, load_config
+from entryguide.config import load_config
+from entryguide.errors import ConfigError
 from entryguide.report.render import Block, to_markdown as _md
 from entryguide.simulate import compile_kernels
 from entryguide.studies.yan2019.tuning import TUNED_LAWS, comparison, procedure_text, side_by_side_rows, verdict

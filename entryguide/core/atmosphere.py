@@ -10,6 +10,7 @@ import math
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
+from entryguide.core.hermite import hermite, hermite_slope
 
 
 @njit
@@ -60,9 +61,6 @@ def profile_ratio(altitude, prm):
             p1 = prm[base + i + 1]
             m0 = (p1 - prm[base + max(i - 1, 0)]) / (1.0 + (i > 0))  # per node spacing
             m1 = (prm[base + min(i + 2, n - 1)] - p0) / (1.0 + (i + 2 <= n - 1))
-            s2 = s * s
-            s3 = s2 * s
-            q = (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * m0 + (-2.0 * s3 + 3.0 * s2) * p1 + (s3 - s2) * m1
-            dq = ((6.0 * s2 - 6.0 * s) * p0 + (3.0 * s2 - 4.0 * s + 1.0) * m0 + (-6.0 * s2 + 6.0 * s) * p1
-                  + (3.0 * s2 - 2.0 * s) * m1) / dh
+            q = hermite(p0, p1, m0, m1, s, 1.0)  # in node units: the slopes are per node spacing
+            dq = hermite_slope(p0, p1, m0, m1, s, 1.0) / dh
     return q, dq

@@ -30,6 +30,7 @@ import numpy as np
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
+from entryguide.core.hermite import hermite
 from entryguide.core.actuator import bank_derivatives, clip, switching_functions
 from entryguide.core.atmosphere import gravity, has_profile
 from entryguide.core.drag import drag_rate_p_trig
@@ -205,13 +206,11 @@ def event_value(event, y, aux, prm):
 def dense_state(y, k_start, y_end, k_end, dt, tau, y_out):
     """The step's cubic Hermite dense output at tau in [0, dt] (from both ends' states and slopes) into y_out."""
     s = tau / dt
-    s2 = s * s
-    h01 = 3.0 * s2 - 2.0 * s2 * s
-    h10 = s - 2.0 * s2 + s2 * s
-    h11 = s2 * s - s2
     for i in range(y.shape[0]):
-        # y0 + h01 (y1 - y0) + dt (h10 f0 + h11 f1): a state that does not move stays exact
-        y_out[i] = y[i] + h01 * (y_end[i] - y[i]) + dt * (h10 * k_start[i] + h11 * k_end[i])
+        if y_end[i] == y[i] and k_start[i] == 0.0 and k_end[i] == 0.0:
+            y_out[i] = y[i]  # a state that does not move stays exact (a sign, a counter)
+        else:
+            y_out[i] = hermite(y[i], y_end[i], k_start[i], k_end[i], s, dt)
 
 
 @njit

@@ -1,14 +1,7 @@
 """Time-indexed reference drag profile: interpolation of the tabulated D*(t)."""
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-
-
-@njit
-def _hermite(p0, p1, m0, m1, s, h):
-    """Cubic Hermite between p0 and p1 with slopes m0, m1 (per unit time), s in [0, 1]."""
-    s2 = s * s
-    s3 = s2 * s
-    return (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * h * m0 + (-2.0 * s3 + 3.0 * s2) * p1 + (s3 - s2) * h * m1
+from entryguide.core.hermite import hermite, hermite_slope
 
 
 @njit
@@ -48,25 +41,17 @@ def reference_at(t, ref, ref_dt):
     else:
         s = x - i
         h = ref_dt
-        drag = _hermite(ref[i, ly.REF_DRAG], ref[i + 1, ly.REF_DRAG], ref[i, ly.REF_DRAG_RATE],
+        drag = hermite(ref[i, ly.REF_DRAG], ref[i + 1, ly.REF_DRAG], ref[i, ly.REF_DRAG_RATE],
                         ref[i + 1, ly.REF_DRAG_RATE], s, h)
-        rate = _hermite(ref[i, ly.REF_DRAG_RATE], ref[i + 1, ly.REF_DRAG_RATE], ref[i, ly.REF_DRAG_ACCEL],
+        rate = hermite(ref[i, ly.REF_DRAG_RATE], ref[i + 1, ly.REF_DRAG_RATE], ref[i, ly.REF_DRAG_ACCEL],
                         ref[i + 1, ly.REF_DRAG_ACCEL], s, h)
-        accel = _hermite(ref[i, ly.REF_DRAG_ACCEL], ref[i + 1, ly.REF_DRAG_ACCEL],
+        accel = hermite(ref[i, ly.REF_DRAG_ACCEL], ref[i + 1, ly.REF_DRAG_ACCEL],
                          _centred_slope(ref, i, ly.REF_DRAG_ACCEL, h), _centred_slope(ref, i + 1, ly.REF_DRAG_ACCEL, h),
                          s, h)
-        cos_bank = _hermite(ref[i, ly.REF_COS_BANK], ref[i + 1, ly.REF_COS_BANK],
+        cos_bank = hermite(ref[i, ly.REF_COS_BANK], ref[i + 1, ly.REF_COS_BANK],
                             _centred_slope(ref, i, ly.REF_COS_BANK, h), _centred_slope(ref, i + 1, ly.REF_COS_BANK, h),
                             s, h)
     return drag, rate, accel, cos_bank
-
-
-@njit
-def _hermite_slope(p0, p1, m0, m1, s, h):
-    """Time derivative of :func:`_hermite` (per unit time), s in [0, 1]."""
-    s2 = s * s
-    return ((6.0 * s2 - 6.0 * s) * p0 + (3.0 * s2 - 4.0 * s + 1.0) * h * m0 + (-6.0 * s2 + 6.0 * s) * p1
-            + (3.0 * s2 - 2.0 * s) * h * m1) / h
 
 
 @njit(inline="always")
@@ -83,9 +68,9 @@ def reference_rates(t, ref, ref_dt):
     if t > 0.0 and i < n - 1:  # one exit (see reference_at)
         s = x - i
         h = ref_dt
-        rate = _hermite_slope(ref[i, ly.REF_DRAG], ref[i + 1, ly.REF_DRAG], ref[i, ly.REF_DRAG_RATE],
+        rate = hermite_slope(ref[i, ly.REF_DRAG], ref[i + 1, ly.REF_DRAG], ref[i, ly.REF_DRAG_RATE],
                               ref[i + 1, ly.REF_DRAG_RATE], s, h)
-        jerk = _hermite_slope(ref[i, ly.REF_DRAG_ACCEL], ref[i + 1, ly.REF_DRAG_ACCEL],
+        jerk = hermite_slope(ref[i, ly.REF_DRAG_ACCEL], ref[i + 1, ly.REF_DRAG_ACCEL],
                               _centred_slope(ref, i, ly.REF_DRAG_ACCEL, h),
                               _centred_slope(ref, i + 1, ly.REF_DRAG_ACCEL, h), s, h)
     return rate, jerk

@@ -37,7 +37,7 @@ import math
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.laws.base import Law, Param, diagnostic_slot, parameter_slot
-from entryguide.core.reference import _hermite
+from entryguide.core.hermite import hermite
 
 PARAMETERS = (
     Param("overcontrol_gain", 4.0, 0.0, 100.0, "-", "K in u_cmd = u* + K (R_togo - R_p)/F3 (MSL: 4)", lo_open=True),
@@ -90,7 +90,7 @@ def locate(speed, tab):
 @njit
 def value_at(tab, row, s, h, col):
     """Column ``col`` at the located point: C1 cubic Hermite with the tabulated slope d/dv."""
-    return _hermite(tab[row, col], tab[row + 1, col], tab[row, col + 1], tab[row + 1, col + 1], s, h)
+    return hermite(tab[row, col], tab[row + 1, col], tab[row, col + 1], tab[row + 1, col + 1], s, h)
 
 
 @njit

@@ -30,7 +30,7 @@ drag-error poles without the integral (Eq. 23's complex pair: 0.2635 1/s), so kp
 paper's and HGOGL's drag-error gain alpha2/eps0^2), w_o = 4 w_c (Gao's rule of thumb
 w_o = 3-5 w_c).  The linearised loop is stable continuous (poles -w_c, -w_c, -w_o x3;
 RK4 needs w_o step <= 2.78) and at a 1 s guidance cycle with the measurements held
-(spectral radius 0.85; it exceeds 1 beyond w_o = 5.6 w_c: README, ``scripts/eso_state_feedback_figures.py``).
+(spectral radius 0.85; it exceeds 1 beyond w_o = 5.6 w_c: ``python scripts/law_figures.py --eso-radius``).
 
 Sources: Z. Gao, "Scaling and bandwidth-parameterization based controller tuning",
 ACC 2003 (the gains); J. Han, "From PID to active disturbance rejection control",

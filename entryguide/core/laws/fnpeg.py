@@ -45,6 +45,7 @@ from entryguide.core import layout as ly
 from entryguide.core.actuator import clip
 from entryguide.core.atmosphere import gravity
 from entryguide.core.dynamics import longitudinal_derivatives, model_drag
+from entryguide.core.hermite import hermite, hermite_slope
 from entryguide.core.laws.base import Law, Param, diagnostic_slot, parameter_slot, state_slot
 
 PARAMETERS = (
@@ -139,23 +140,12 @@ def predictor_rates(r, v, gam, e0, ef, sigma0, sigmaf, k_drag, k_lod, prm):
 
 
 @njit
-def _hermite(p0, p1, m0, m1, h, th):
-    """Cubic Hermite interpolant on [0, h] at fraction th, and its derivative in th."""
-    t2 = th * th
-    t3 = t2 * th
-    value = (2.0 * t3 - 3.0 * t2 + 1.0) * p0 + (t3 - 2.0 * t2 + th) * h * m0 + (-2.0 * t3 + 3.0 * t2) * p1 \
-        + (t3 - t2) * h * m1
-    slope = (6.0 * t2 - 6.0 * th) * (p0 - p1) + (3.0 * t2 - 4.0 * th + 1.0) * h * m0 + (3.0 * t2 - 2.0 * th) * h * m1
-    return value, slope
-
-
-@njit
 def _crossing(p0, p1, m0, m1, h, level):
     """Fraction th in [0, 1] where the Hermite interpolant through (p0, m0), (p1, m1) reaches ``level``."""
     th = (p0 - level) / (p0 - p1) if p0 != p1 else 1.0
     th = min(max(th, 0.0), 1.0)
     for _ in range(4):  # Newton on the cubic, started from linear interpolation
-        value, slope = _hermite(p0, p1, m0, m1, h, th)
+        value, slope = hermite(p0, p1, m0, m1, th, h), hermite_slope(p0, p1, m0, m1, th, h) * h  # slope in th
         if slope == 0.0:
             break
         th = min(max(th - (value - level) / slope, 0.0), 1.0)
@@ -202,7 +192,7 @@ def predict(r, v, gam, s, sigma0, e0, ef, sigmaf, k_drag, k_lod, step, t_left, p
                 if v1 > vf or th_ground < th:
                     th = th_ground
                     status = PRED_GROUND
-            s_end, _ = _hermite(s, s1, a_s, ds, h, th)
+            s_end = hermite(s, s1, a_s, ds, th, h)
             return s_end, status, n + 1
         if r1 > r_top and dr > 0.0:
             return s1, PRED_SKIP, n + 1

@@ -5,7 +5,7 @@ import pandas as pd
 
 from entryguide.bounds import has_bounds
 from entryguide.core.guidance import nussbaum_gain
-from entryguide.report.render import Block, fmt
+from entryguide.report.render import Block
 from entryguide.report.sections import bounds_facts, summary_row
 from entryguide.stats import paired_differences
 from entryguide.studies.yan2019.table3 import PAPER_TABLE3
