@@ -3,7 +3,7 @@
 For each configuration (built-in defaults = configs/paper.toml, and configs/flight.toml) flies
 the campaign's draws with `apollo` and prints: signed and absolute downrange and altitude
 statistics over the `ok` runs, status counts, the downrange miss in excess of the per-run
-physical bound (LAWS_BRIEF.md: from two open-loop flights of the dispersed vehicle, bank 0 and
+physical bound (docs/laws/index.md ("The per-run downrange bound"): from two open-loop flights of the dispersed vehicle, bank 0 and
 bank 180 from entry, in the same loop; excess = |downrange error| - |bound|), and the per-run
 kernel cost against hgogl on the same draws (process time, one core, best of --repeat).
 

@@ -7,7 +7,7 @@ miss over the per-run bound, abs(downrange_error_km) - abs(downrange_bound_km) (
 the kernel cost in ms/run (in-process, one core, time.process_time, minimum of
 ``--repeat`` passes) with its ratio to hgogl measured in the same pass.
 
-The per-run bound follows LAWS_BRIEF.md: two open-loop flights of the dispersed vehicle,
+The per-run bound follows docs/laws/index.md ("The per-run downrange bound"): two open-loop flights of the dispersed vehicle,
 bank 0 and bank 180 deg from entry, flown with the paper's loop (continuous, ideal
 actuator, no reversals) whatever the config; 0 when the target lies between their
 ranges, else lift-up range minus target (shortfall, < 0) or lift-down range minus

@@ -3,7 +3,7 @@
 For the default configuration and ``configs/flight.toml`` (1 Hz, MSL-class actuator,
 reversals), on the Table 2 campaign draws (``--runs``, ``--seed``): fnpeg flies every draw,
 and the same dispersed vehicle is flown open loop at bank 0 and 180 deg from entry (the
-per-run bound of LAWS_BRIEF.md: 0 when the target lies between the two ranges, else the
+per-run bound of docs/laws/index.md ("The per-run downrange bound"): 0 when the target lies between the two ranges, else the
 shortfall or the overshoot).  Prints the median and 99th percentile of
 ``|downrange_error_km| - |downrange_bound_km|``, the status counts, and the kernel cost per
 run of fnpeg and of hgogl on the same draws (in-process, one core, process time, best of
