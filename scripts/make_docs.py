@@ -248,8 +248,10 @@ def page_paper() -> None:
             f"{fmt(ph_nu, 3)} against {fmt(ph_hg, 3)} km; smaller \\|altitude error\\| in {pct(better_h)}). "
             f"Its downrange std is {ratio:.1f} times the paper's ({paper_sd[0]} km); *What bounds the miss* "
             "below shows how much of that no drag-tracking law can remove.")
-    minima = ("The paper's altitude minima (0.000682 and 0.000311 km, against means of 0.46 and 0.71 km) look like "
-              "statistics of \\|error\\|, its HGOGL downrange minimum (-0.0191 km) is signed, so both are given.")
+    pa = [paper[(law, "altitude_error_km")] for law in laws]
+    minima = (f"The paper's altitude minima ({pa[0]['min']} and {pa[1]['min']} km, against means of {pa[0]['mean']} "
+              f"and {pa[1]['mean']} km) look like statistics of \\|error\\|, its HGOGL downrange minimum "
+              f"({paper[('hgogl', 'downrange_error_km')]['min']} km) is signed, so ours are given both ways.")
 
     sens = entryguide.analyse_sensitivity(folder)
     srows = []
@@ -482,6 +484,11 @@ def page_realistic() -> None:
         s += (f", against {fmt(floor2)} km on Table 2's draws, so the altitude errors say "
               f"{'more' if floor < floor2 else 'less'} about tracking here than there")
     s += "."
+    if table2:
+        for law in ("apollo", "fnpeg"):
+            if law in laws:
+                s += (f" `{law}`'s excess p99 is {fmt(f.stat(law, 'downrange_excess_km', 'p99'))} km here against "
+                      f"{fmt(table2.stat(law, 'downrange_excess_km', 'p99'))} km on Table 2's draws.")
     text += s + "\n\n" + CAVEAT_FNPEG.replace("such as Table 2's ", "") + (
         " Here the density has a shape the predictor does not model (Gauss-Markov) and the sensed accelerations "
         "carry errors, so this page is the fairer test of it.\n")
@@ -517,7 +524,11 @@ def page_sensitivity() -> None:
     text = header("sensitivity", "Which dispersion drives the miss: Sobol indices (`configs/mars-realistic.toml`)",
                   [f], f"A Saltelli design of N = {n} for the {dims} draw dimensions of `configs/mars-realistic.toml` "
                        f"({runs} runs per law); first-order and total Sobol indices of the downrange error, as shares of "
-                       "its variance, with 95 % confidence half-widths (SALib). `--sobol-n` sets N (a power of 2).")
+                       "its variance, with 95 % confidence half-widths (SALib). `--sobol-n` sets N (a power of 2). Inputs are the "
+                       "campaign's draw dimensions: `mass`, `density`, `cl`, `cd`, `scale_height` plant factors, "
+                       "`entry_*` entry-state offsets, `altitude`, `speed`, `flight_path` navigation errors, `drag_*` and "
+                       "`lift_*` accelerometer errors, `noise` the accelerometer noise, `atmosphere` the Gauss-Markov "
+                       "density shape ([campaigns](../campaigns.md#dispersions-beyond-table-2)).")
     cols = [c for c in sens.columns]
     s1 = next(c for c in cols if c.lower() in ("s1", "first_order"))
     st = next(c for c in cols if c.lower() in ("st", "total"))
@@ -533,17 +544,34 @@ def page_sensitivity() -> None:
     widths = d[s1c]
     neg = d[d[s1] < 0]
     top = {law: pivot[law].sort_values(st, ascending=False).index[0] for law in laws}
-    text += (f"\nThe largest total index is `{top['nussbaum']}` for nussbaum and `{top['hgogl']}` for HGOGL. "
-             f"**At N = {n} the first-order indices are not converged**: their 95 % half-widths are "
-             f"{widths.min():.2f} to {widths.max():.2f}, as large as most of the estimates, and {len(neg)} of the "
-             f"{len(d)} first-order estimates are negative (an index cannot be; that is the estimator's sampling "
-             "error). Read the ranking of the total indices, not the first-order values; a larger N "
-             "(`--sobol-n 512` or more) narrows the intervals. `sensitivity.md` in the campaign folder also holds "
-             "the altitude and crossrange indices.\n")
+    first = {law: pivot[law].sort_values(st, ascending=False).index[0] for law in laws}
+    same = first["nussbaum"] == first["hgogl"]
+    text += ("\nThe largest total index is " + (f"`{first['nussbaum']}` for both laws. " if same else
+             f"`{first['nussbaum']}` for nussbaum and `{first['hgogl']}` for HGOGL. "))
+    within = int((d[s1].abs() <= d[s1c]).sum())
+    text += (f"**At N = {n} the first-order indices are not converged**: their 95 % half-widths reach "
+             f"{widths.max():.2f}, {within} of the {len(d)} first-order estimates lie within their half-width of 0, and "
+             f"{len(neg)} are negative (an index cannot be; that is the estimator's sampling error). Read the ranking "
+             "of the total indices, not the first-order values; a larger N (`--sobol-n 512` or more) narrows the "
+             "intervals.\n")
+    small = [inp for inp in order if all(pivot[law].loc[inp, st] + pivot[law].loc[inp, stc] < 0.05 for law in laws)]
+    if small:
+        text += (f"\nInputs whose total index stays below 0.05 (upper end of its interval) for both laws: "
+                 f"{', '.join('`' + x + '`' for x in small)}; at the sizes assumed they hardly move the downrange.\n")
     tot = {law: float(pivot[law][s1].sum()) for law in laws}
-    text += (f"\nThe first-order estimates sum to {tot['nussbaum']:.2f} (nussbaum) and {tot['hgogl']:.2f} (HGOGL); "
-             "a sum well below 1 would mean interactions between dispersions carry the variance, but with "
-             "intervals this wide the sum is not a reliable measure of that.\n")
+    text += (f"\nThe first-order estimates sum to {tot['nussbaum']:.2f} (nussbaum) and {tot['hgogl']:.2f} (HGOGL) "
+             "against totals that sum to "
+             f"{float(pivot['nussbaum'][st].sum()):.2f} and {float(pivot['hgogl'][st].sum()):.2f}: a first-order sum far "
+             "below 1 with totals far above it would mean interactions between dispersions carry the variance, but "
+             "with intervals this wide the first-order sum is not a reliable measure of that.\n")
+    c = sens[sens["output"] == "crossrange"]
+    if not c.empty:
+        tops = []
+        for law in laws:
+            x = c[c["law"] == law].sort_values(st, ascending=False).iloc[0]
+            tops.append(f"`{x.input}` for {law} (total {x[st]:.2f} +- {x[stc]:.2f})")
+        text += "\nFor the crossrange the largest total index is " + " and ".join(tops) + ". "
+    text += "`sensitivity.md` in the campaign folder holds the altitude and crossrange tables in full.\n"
     write("sensitivity", text)
 
 

@@ -155,7 +155,7 @@ def entryguide_commands() -> list[tuple[str, str, list[str]]]:
     for page in PAGES:
         text = page.read_text()
         sources = [("bash block", src) for lang, src in code_blocks(text) if lang in ("bash", "sh", "shell", "console")]
-        sources += [("inline", s) for s in inline_spans(text) if re.search(r"(^|[\s(;&|])entryguide\s+-?-?[a-z]", s)]
+        sources += [("inline", " ".join(s.split())) for s in inline_spans(text) if re.search(r"(^|[\s(;&|])entryguide\s+-?-?[a-z]", s)]
         for where, src in sources:
             for argv in split_commands(src):
                 if argv and argv[0] == "entryguide":
