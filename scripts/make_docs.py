@@ -318,6 +318,11 @@ def excess_sentences(f: Flown) -> list[str]:
             lod_all = (x["cl_factor"] / x["cd_factor"])
             s += (f", {short} of them short of the target; their C_L/C_D factor is at most {lod.max():.2f} "
                   f"(median {lod.median():.2f}, against a median of {lod_all.median():.2f} over all draws)")
+        if law == "apollo" and "open-loop" in laws:
+            a, o = f.stat(law, "altitude_error_km", "std"), f.stat("open-loop", "altitude_error_km", "std")
+            s += (f"; its altitude std is {fmt(a, 3)} km against {fmt(o, 3)} km for the reference bank flown open "
+                  "loop on the same draws" + (", so its range control does not hold the altitude at V_f any better "
+                                             "than no feedback" if a >= o else ""))
         out.append(s + ".")
     if "fnpeg" in laws:
         out.append(CAVEAT_FNPEG)
