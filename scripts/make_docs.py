@@ -268,7 +268,34 @@ def page_paper() -> None:
     sens_read = (f"For the paper's law, `{first.input}` alone explains {pct(first.correlation_ratio, 0)} of the "
                  f"downrange variance and `{second.input}` {pct(second.correlation_ratio, 0)}.")
 
-    text = header("paper", "The paper's comparison: Table 3 on the default campaign", [f],
+    # HGOGL at stiffer gains: does a smaller downrange std mean a smaller miss?
+    stiff_cfg = WORK / "hgogl-stiff.toml"
+    stiff_cfg.write_text("# HGOGL at stiffer gains (scripts/make_docs.py)\n[hgogl]\nk1_per_s2 = 1.0\nk2_per_s = 1.5\n")
+    stiff = fly("hgogl-stiff", f"entryguide montecarlo --law hgogl --config runs/docs/hgogl-stiff.toml --runs {runs}",
+                runs=runs, laws=["hgogl"], config=stiff_cfg)
+    sr = stiff.runs()
+    p95 = lambda frame, law: float(frame.loc[(frame["law"] == law) & (frame["status"] == "ok"),
+                                             "downrange_error_km"].abs().quantile(0.95))
+    rows = [["hgogl, default gains"] +
+            [fmt(f.stat("hgogl", q, k)) for q, k in (("downrange_error_km", "mean"), ("downrange_error_km", "std"),
+                                                       ("abs_downrange_error_km", "mean"))] + [fmt(p95(r, "hgogl"))],
+            ["hgogl, k1 1.0 1/s^2, k2 1.5 1/s"] +
+            [fmt(stiff.stat("hgogl", q, k)) for q, k in (("downrange_error_km", "mean"), ("downrange_error_km", "std"),
+                                                           ("abs_downrange_error_km", "mean"))] + [fmt(p95(sr, "hgogl"))],
+            ["nussbaum, default gains"] +
+            [fmt(f.stat("nussbaum", q, k)) for q, k in (("downrange_error_km", "mean"), ("downrange_error_km", "std"),
+                                                          ("abs_downrange_error_km", "mean"))] + [fmt(p95(r, "nussbaum"))]]
+    d_std = stiff.stat("hgogl", "downrange_error_km", "std") - f.stat("hgogl", "downrange_error_km", "std")
+    d_abs = stiff.stat("hgogl", "abs_downrange_error_km", "mean") - f.stat("hgogl", "abs_downrange_error_km", "mean")
+    d_mean = stiff.stat("hgogl", "downrange_error_km", "mean") - f.stat("hgogl", "downrange_error_km", "mean")
+    stiff_text = ("The same draws flown by HGOGL at stiffer gains (`[hgogl] k1_per_s2 = 1.0`, `k2_per_s = 1.5`; the "
+                  "equal tuning below searches gains systematically), km:\n\n"
+                  + table(["", "downrange mean", "std", "mean \\|error\\|", "p95 \\|error\\|"], rows) + "\n\n"
+                  f"The stiffer gains change HGOGL's downrange std by {fmt(d_std)} km, its mean by {fmt(d_mean)} km and "
+                  f"its mean \\|downrange error\\| by {fmt(d_abs)} km"
+                  + (": the std alone overstates the gain, because the mean shifts." if d_std < 0 and d_abs > d_std
+                     else ".") + "\n")
+    text = header("paper", "The paper's comparison: Table 3 on the default campaign", [f, stiff],
                   "The default configuration is the paper's set-up (`configs/paper.toml`): the Table 2 dispersions "
                   "as constant plant factors, the continuous loop, the paper's two laws. `nussbaum` is the paper's "
                   "proposed law, `hgogl` the earlier law it is compared with ([laws](../laws/index.md)). The "
@@ -276,6 +303,7 @@ def page_paper() -> None:
                   "`entryguide compare-laws`), so their sentences are the report's own, computed from the same runs.")
     text += f"\n## Table 3\n\n{minima}\n\n{t3}\n\n{status_sentence(f)} {read}\n"
     text += f"\n## Which factor drives the miss\n\n{stab}\n\n{sens_read}\n"
+    text += f"\n## HGOGL at stiffer gains\n\n{stiff_text}"
     for title, prefix in (("Paired differences", "Paired differences"), ("What bounds the miss", "What bounds"),
                           ("Ablation", "Ablation"), ("Equal tuning", "Equal tuning"),
                           ("The paper's claims against this campaign", "The paper's claims")):
