@@ -376,7 +376,7 @@ def figure(f: Flown) -> None:
     import matplotlib.pyplot as plt
 
     r = f.runs()
-    ok = r[r["status"] == "ok"]
+    ok = r[r["status"] == "ok"].sort_values(["law", "run"])
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
     shown = [x for x in ("hgogl", "nussbaum", "apollo", "fnpeg") if x in f.manifest["laws"]]
     colors = {"nussbaum": "tab:blue", "hgogl": "tab:orange", "apollo": "tab:green", "fnpeg": "tab:red"}
@@ -400,7 +400,7 @@ def figure(f: Flown) -> None:
     axes[1].grid(alpha=0.3)
     FIGURES.mkdir(parents=True, exist_ok=True)
     path = FIGURES / "campaign.png"
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, metadata={"Software": None})
     plt.close(fig)
     print(f"[make_docs] wrote {path.relative_to(ROOT)}", flush=True)
 
