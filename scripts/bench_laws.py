@@ -8,9 +8,13 @@ Prints, all measured in this one invocation on the draws of the default campaign
   * the cost of the Gauss-Markov and the profiles atmosphere against constant factors for
     the tracking laws (issue 12: at most 1.5 times);
   * the cold compile and load time of everything `compare-laws` flies (a fresh process with
-    an empty kernel cache; one loop holds every law), and the warm start of the same process.
+    an empty kernel cache; one loop holds every law), and the warm start of the same process;
+  * with --compile-only, only the compile times: this checkout cold and warm, then a copy of the
+    package with docs/examples/demo_bank.py added as a law (one module, one registration line)
+    started on this checkout's filled cache, and the same copy with one law's file edited: what a
+    new or an edited law compiles again.
 
-Usage:  python scripts/bench_laws.py [--runs 300] [--repeat 3] [--no-cold]
+Usage:  python scripts/bench_laws.py [--runs 300] [--repeat 3] [--no-cold] [--compile-only]
 """
 from __future__ import annotations
 
@@ -38,10 +42,14 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurement")
+    ap.add_argument("--compile-only", action="store_true", help="only the compile times (and of an added law)")
     ap.add_argument("--only-atmosphere", action="store_true", help="only the atmosphere models' costs")
     ap.add_argument("--atmosphere-laws", nargs="+", default=["nussbaum", "hgogl"],
                     help="the laws whose atmosphere costs are measured")
     args = ap.parse_args()
+    if args.compile_only:
+        compile_times()
+        return
 
     from entryguide.campaign import campaign_inputs, plan_with
     from entryguide.config import config_from_dict
@@ -97,6 +105,43 @@ def main() -> None:
                                        check=True).stdout.strip()
                 print(f"kernels of every law, {kind}: {time.perf_counter() - t0:6.2f} s wall "
                       f"({inner} s inside the process)")
+
+def _compile_seconds(env: dict, cwd: Path) -> tuple[float, str]:
+    t0 = time.perf_counter()
+    inner = subprocess.run([sys.executable, "-c", COMPILE], env=env, cwd=cwd, capture_output=True, text=True,
+                           check=True).stdout.strip()
+    return time.perf_counter() - t0, inner
+
+
+def compile_times() -> None:
+    """Cold and warm compile of this checkout; then what an added and an edited law compile again."""
+    import shutil
+
+    import entryguide
+
+    package = Path(entryguide.__file__).resolve().parent
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")}
+        env["XDG_CACHE_HOME"] = str(tmp / "cache")
+        for kind in ("this checkout, cold (empty cache)", "this checkout, warm (cache filled)"):
+            wall, inner = _compile_seconds(env, tmp)
+            print(f"{kind:52s} {wall:6.2f} s wall ({inner} s inside the process)")
+        copy = tmp / "copy"
+        shutil.copytree(package, copy / "entryguide", ignore=shutil.ignore_patterns("__pycache__"))
+        laws = copy / "entryguide" / "core" / "laws"
+        shutil.copy(ROOT / "docs" / "examples" / "demo_bank.py", laws / "demo_bank.py")
+        registry = laws / "__init__.py"
+        line = next(x for x in registry.read_text().splitlines() if x.startswith("MODULES = ("))
+        registry.write_text(registry.read_text().replace(line, line[:-1] + ', "demo_bank")'))
+        env_copy = dict(env, PYTHONPATH=str(copy))
+        wall, inner = _compile_seconds(env_copy, tmp)
+        print(f"{'a law added (one module, one line), same cache':52s} {wall:6.2f} s wall ({inner} s inside)")
+        edited = laws / "hgogl.py"
+        edited.write_text(edited.read_text() + "\n# an edit\n")
+        wall, inner = _compile_seconds(env_copy, tmp)
+        print(f"{'one law file edited (hgogl.py), same cache':52s} {wall:6.2f} s wall ({inner} s inside)")
+
 
 if __name__ == "__main__":
     main()

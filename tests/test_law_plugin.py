@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 import types
+from pathlib import Path
 
 import pytest
 
@@ -60,23 +61,7 @@ def test_a_module_without_a_law_specification_is_refused():
         validate(m)
 
 
-DEMO = '''"""A throwaway law added by a test: a constant bank, its one parameter."""
-
-from entryguide._jit import njit
-from entryguide.core.laws.base import Law, Param, parameter_slot
-
-PARAMETERS = (Param("bank_deg", 60.0, 0.0, 180.0, "deg", "the constant bank", si=math.pi / 180.0),)
-P_BANK = parameter_slot(PARAMETERS, "bank_deg")
-
-
-@njit
-def command(t, y, meas, prm, tab, aux):
-    return math.cos(prm[P_BANK])
-
-
-LAW = Law(name="demo-bank", label="demo constant bank", source="tests/test_law_plugin.py", command=command,
-          feedback=False, parameters=PARAMETERS)
-'''
+DEMO = (Path(__file__).resolve().parents[1] / "docs" / "examples" / "demo_bank.py").read_text()
 
 
 @pytest.mark.slow
