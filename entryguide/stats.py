@@ -33,6 +33,12 @@ STATISTICS = {
     "p99": "99th percentile",
 }
 CAMPAIGN_STATUSES = STATUS_NAMES[:5]  # buffer_full cannot occur without recording
+#: the tail percentiles an EDL review reads, with their confidence intervals: the 1st and 99th, and the
+#: 0.135th and 99.865th (a normal's 3-sigma points, "3-sigma low/high" in MSL-style reviews), in %
+TAIL_PERCENTILES = {"p01": 1.0, "p99": 99.0, "p00135": 0.135, "p99865": 99.865}
+TAIL_LABELS = {"p01": "1st percentile", "p99": "99th percentile", "p00135": "0.135th percentile (3-sigma low)",
+               "p99865": "99.865th percentile (3-sigma high)"}
+CI_LEVEL = 0.95  #: confidence level of the percentile intervals
 
 
 def describe(values: np.ndarray) -> dict[str, float]:
@@ -50,6 +56,38 @@ def describe(values: np.ndarray) -> dict[str, float]:
         "p90": float(np.percentile(v, 90)),
         "p99": float(np.percentile(v, 99)),
     }
+
+
+def percentile_interval(values: np.ndarray, percent: float, level: float = CI_LEVEL) -> tuple[float, float]:
+    """Distribution-free confidence interval of the ``percent``-th percentile from order statistics.
+
+    With n values and B ~ Binomial(n, p) the number at or below the true p-quantile q,
+    P(x_(r) <= q <= x_(s)) >= ``level`` for r the smallest k with P(B <= k) >= alpha/2 and s one more
+    than the smallest k with P(B <= k) >= 1 - alpha/2 (1-based order statistics, alpha = 1 - level;
+    e.g. Conover, Practical Nonparametric Statistics, 3rd ed., Sec. 3.2).  An end that needs an order
+    statistic beyond the sample is -inf / +inf: the runs do not pin the percentile on that side (1000
+    runs leave the 99.865th percentile's upper end open: 1.35 values are expected above it).
+    """
+    from scipy.stats import binom
+
+    v = np.sort(np.asarray(values, dtype=float))
+    n = v.size
+    if n == 0:
+        return float("nan"), float("nan")
+    alpha, p = 1.0 - level, percent / 100.0
+    r = int(binom.ppf(alpha / 2.0, n, p))
+    s = int(binom.ppf(1.0 - alpha / 2.0, n, p)) + 1
+    return (float(v[r - 1]) if r >= 1 else -math.inf), (float(v[s - 1]) if s <= n else math.inf)
+
+
+def tails(values: np.ndarray) -> dict[str, float]:
+    """The tail percentiles of :data:`TAIL_PERCENTILES` with their :data:`CI_LEVEL` intervals."""
+    v = np.asarray(values, dtype=float)
+    out = {}
+    for key, percent in TAIL_PERCENTILES.items():
+        out[key] = float(np.percentile(v, percent)) if v.size else float("nan")
+        out[f"{key}_ci_low"], out[f"{key}_ci_high"] = percentile_interval(v, percent)
+    return out
 
 
 def quantity_values(runs: pd.DataFrame, quantity: str) -> np.ndarray:
@@ -108,7 +146,7 @@ def summary_of_batches(batches, laws: list[str], columns: list[str]) -> pd.DataF
         unreachable = n_unreachable[law] / n[law] if with_bounds and n[law] else float("nan")
         for q in quantities:
             v = np.concatenate(values[(law, q)]) if values[(law, q)] else np.zeros(0)
-            rows.append({"law": law, "quantity": q, "n_runs": n[law], **describe(v),
+            rows.append({"law": law, "quantity": q, "n_runs": n[law], **describe(v), **tails(v),
                          **{f"n_{s}": counts[law][s] for s in CAMPAIGN_STATUSES}, "unreachable_share": unreachable})
     return pd.DataFrame(rows)
 
@@ -132,6 +170,27 @@ def table3_markdown(summary: pd.DataFrame, quantities: dict[str, str] = QUANTITI
                 cells.append(fmt(row[key]))
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def interval_text(low: float, high: float, digits: int = 4) -> str:
+    """"[low, high]", an open end written as "below the sample" / "above the sample"."""
+    lo = "below the sample" if low == -math.inf else fmt(low, digits)
+    hi = "above the sample" if high == math.inf else fmt(high, digits)
+    return f"[{lo}, {hi}]"
+
+
+def tails_markdown(summary: pd.DataFrame, quantities=ABS_QUANTITIES) -> str:
+    """Markdown: per law and quantity, the tail percentiles with their confidence intervals."""
+    laws = list(dict.fromkeys(summary["law"]))
+    head = "| Law | quantity | " + " | ".join(f"{TAIL_LABELS[k]} [{CI_LEVEL * 100:.0f} % CI]" for k in TAIL_PERCENTILES)
+    lines = [head + " |", "|---|---|" + "---:|" * len(TAIL_PERCENTILES)]
+    for law in laws:
+        for q, label in quantities.items():
+            row = _row(summary, law, q)
+            cells = [f"{fmt(row[k])} {interval_text(row[f'{k}_ci_low'], row[f'{k}_ci_high'])}" for k in TAIL_PERCENTILES]
+            lines.append(f"| {law_heading(law)} | {label} | " + " | ".join(cells) + " |")
+    return ("Order-statistic intervals (distribution-free): an end *above the sample* means the runs do not pin the "
+            "percentile on that side; 1000 runs leave the 99.865th percentile's upper end open.\n\n" + "\n".join(lines))
 
 
 def status_markdown(summary: pd.DataFrame) -> str:
@@ -170,6 +229,7 @@ def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") 
         + "\n\n## Statistics of the absolute errors\n\n"
         + table3_markdown(summary, ABS_QUANTITIES)
     )
+    text += "\n\n## Tails\n\n" + tails_markdown(summary)
     if "abs_crossrange_km" in set(summary["quantity"]):
         text += "\n\n## Lateral channel\n\n" + table3_markdown(summary, LATERAL_QUANTITIES)
     if "downrange_excess_km" in set(summary["quantity"]):

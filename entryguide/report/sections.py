@@ -17,7 +17,16 @@ from entryguide.extras import IDEAL_LOOP, flight_like
 from entryguide.io import dumps_toml
 from entryguide.model import FACTOR_NAMES, Setup
 from entryguide.report.render import Block, fmt
-from entryguide.stats import QUANTITIES, STATISTICS, law_heading
+from entryguide.stats import (
+    ABS_QUANTITIES,
+    CI_LEVEL,
+    QUANTITIES,
+    STATISTICS,
+    TAIL_LABELS,
+    TAIL_PERCENTILES,
+    interval_text,
+    law_heading,
+)
 from entryguide.variants import load_variants, same_runs
 
 
@@ -104,6 +113,17 @@ def table3_blocks(summary: pd.DataFrame, laws: list[str], published=(), ) -> lis
                     rows.append([f"{law} ({label})", "as printed"] + [str(paper[k]) if k in paper else "-" for k in keys])
         b.append(Block("p", f"**{QUANTITIES[q]}**"))
         b.append(Block("table", rows=rows))
+    b.append(Block("p", f"**Tails of the absolute errors**, with {CI_LEVEL * 100:.0f} % order-statistic confidence "
+                        "intervals (distribution-free): an end *above the sample* means these runs do not pin the "
+                        "percentile on that side. The 0.135th and 99.865th percentiles are a normal's 3-sigma points; "
+                        "1000 runs expect 1.35 values above the 99.865th, so its upper end stays open."))
+    rows = [["Law", "error"] + [f"{TAIL_LABELS[k]} [CI]" for k in TAIL_PERCENTILES]]
+    for law in laws:
+        for q, label in ABS_QUANTITIES.items():
+            row = summary_row(summary, law, q)
+            rows.append([law_heading(law), label] + [f"{fmt(row[k])} {interval_text(row[f'{k}_ci_low'], row[f'{k}_ci_high'])}"
+                                                     for k in TAIL_PERCENTILES])
+    b.append(Block("table", rows=rows))
     return b
 
 
