@@ -26,12 +26,14 @@ FACTOR_NAMES = ("mass", "density", "cl", "cd")
 
 @dataclass(frozen=True)
 class Planet:
-    """Spherical, non-rotating planet with an exponential atmosphere (Eq. 7-8); defaults: Mars."""
+    """Spherical planet with an exponential atmosphere (Eq. 7-8), non-rotating by default (the paper); defaults: Mars."""
 
     radius_km: float = spec(3397.0, 1.0, 1e6, "km", lo_open=True, doc="reference radius r0")
     mu_m3s2: float = spec(4.2828e13, 0.0, INF, "m^3/s^2", lo_open=True, doc="gravitational parameter")
     density_ref_kgm3: float = spec(0.0158, 0.0, 1e3, "kg/m^3", lo_open=True, doc="density rho0 at r0")
     scale_height_m: float = spec(9354.5, 100.0, 1e6, "m", doc="density scale height hs")
+    rotation_rad_s: float = spec(0.0, 0.0, 1e-2, "rad/s", doc="rotation rate Omega (0: non-rotating, the paper; "
+                                 "Mars 7.0882e-5, sidereal day 88,642.7 s, NASA Mars Fact Sheet)")
 
 
 @dataclass(frozen=True)
@@ -377,6 +379,7 @@ def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), param
     p[ly.P_MU] = pl.mu_m3s2
     p[ly.P_RHO0] = pl.density_ref_kgm3
     p[ly.P_HS] = pl.scale_height_m
+    p[ly.P_OMEGA] = pl.rotation_rad_s
     p[ly.P_BALLISTIC] = ve.ballistic_coefficient_kgm2
     p[ly.P_LOD] = ve.lift_to_drag
     p[ly.P_MASS_FACTOR] = factors.mass

@@ -1,4 +1,11 @@
-"""Point-mass entry dynamics over a spherical, non-rotating planet (paper Eq. 4-6)."""
+"""Point-mass entry dynamics over a spherical planet (paper Eq. 4-6), non-rotating unless ``P_OMEGA`` is set.
+
+With a rotation rate Omega the states stay planet-relative (r, longitude, latitude, the relative
+speed V, flight-path angle and heading of the relative velocity) and Eq. (4) gains the Coriolis
+and centripetal terms of the rotating frame (Vinh, Busemann & Culp, *Hypersonic and Planetary
+Entry Flight Mechanics*, 1980, Ch. 2; in Lu, "Entry guidance: a unified method", JGCD 37(3), 2014,
+Eq. 1-6): :func:`rotation_terms`.  Drag and lift act on the relative velocity.
+"""
 import math
 
 from entryguide._jit import njit
@@ -50,6 +57,28 @@ def longitudinal_derivatives(r, v, cg, sg, drag, lift, cos_bank, g, r0):
 
 
 @njit
+def rotation_terms(r, lat, v, sin_gam, cos_gam, chi, omega):
+    """Coriolis and centripetal terms of Eq. (4d-f) on a planet rotating at ``omega`` (rad/s): (dV, dgamma, dchi)/dt.
+
+    dV     += Omega^2 r cos(phi) (sin(gamma) cos(phi) - cos(gamma) sin(phi) cos(chi))
+    dgamma += 2 Omega cos(phi) sin(chi) + Omega^2 r cos(phi) (cos(gamma) cos(phi) + sin(gamma) cos(chi) sin(phi)) / V
+    dchi   += -2 Omega (tan(gamma) cos(chi) cos(phi) - sin(phi)) + Omega^2 r sin(phi) cos(phi) sin(chi) / (V cos(gamma))
+
+    with phi the latitude and chi the heading from north, clockwise (Vinh et al. 1980; Lu 2014, Eq. 4-6).
+    """
+    s_lat = math.sin(lat)
+    c_lat = math.cos(lat)
+    s_chi = math.sin(chi)
+    c_chi = math.cos(chi)
+    w2r = omega * omega * r
+    dv = w2r * c_lat * (sin_gam * c_lat - cos_gam * s_lat * c_chi)
+    dgam = 2.0 * omega * c_lat * s_chi + w2r * c_lat * (cos_gam * c_lat + sin_gam * c_chi * s_lat) / v
+    dchi = (-2.0 * omega * (sin_gam / cos_gam * c_chi * c_lat - s_lat)
+            + w2r * s_lat * c_lat * s_chi / (v * cos_gam))
+    return dv, dgam, dchi
+
+
+@njit
 def plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, prm, dy):
     """Eq. (4) plus the downrange rate ds/dt = v r0 cos(gamma)/r (Eq. 5, counted positive).
 
@@ -72,3 +101,9 @@ def plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, pr
     dy[ly.Y_GAMMA] = dgam
     dy[ly.Y_HEADING] = lift * sin_bank / (v * cg) + v * cg * sc * math.tan(lat) / r  # Eq. (4f)
     dy[ly.Y_S] = ds
+    omega = prm[ly.P_OMEGA]
+    if omega != 0.0:  # a rotating planet (the paper's is not: its arithmetic is untouched)
+        dv_rot, dgam_rot, dchi_rot = rotation_terms(r, lat, v, sg, cg, chi, omega)
+        dy[ly.Y_V] += dv_rot
+        dy[ly.Y_GAMMA] += dgam_rot
+        dy[ly.Y_HEADING] += dchi_rot

@@ -88,7 +88,8 @@ P_NAV_DGAMMA = 55  # flight-path angle, rad
 P_NOISE_SEED_HI = 56  # the run's noise seed, upper and lower 32 bits (exact in float64)
 P_NOISE_SEED_LO = 57
 P_GSTAR_RATE_ANALYTIC = 58  # 1: dg*/dt and dg*/dx1 by the chain rule (exact); 0: derivative filter, -alpha2/(eps0^2 g0)
-P_LAW0 = 59  # first parameter of the law's block; each law names its slots from here
+P_OMEGA = 59  # the planet's rotation rate, rad/s (0: non-rotating, the paper)
+P_LAW0 = 60  # first parameter of the law's block; each law names its slots from here
 N_LAW_PARAM = 24
 N_PARAM = P_LAW0 + N_LAW_PARAM  # a density-ratio profile, when present, follows: prm[N_PARAM + i]
 

@@ -34,7 +34,7 @@ from entryguide.core.hermite import hermite
 from entryguide.core.actuator import bank_derivatives, clip, switching_functions
 from entryguide.core.atmosphere import gravity, has_profile
 from entryguide.core.drag import drag_rate_p_trig
-from entryguide.core.dynamics import aero_accelerations, plant_derivatives
+from entryguide.core.dynamics import aero_accelerations, plant_derivatives, rotation_terms
 from entryguide.core.lateral import initial_sign, reversal_margin
 from entryguide.core.laws import law_activate, law_command, law_cycle, law_derivatives, law_project
 from entryguide.core.sensing import sense
@@ -76,6 +76,9 @@ def plant_truth(y, prm):
     drag_rate_true = drag_rate_p_trig(drag, v, sin_gam, g, prm[ly.P_HS] * prm[ly.P_HS_FACTOR])
     if dlnq_dh != 0.0:
         drag_rate_true += drag * dlnq_dh * v * sin_gam
+    if prm[ly.P_OMEGA] != 0.0:  # dD/dt = D (d ln rho/dt + 2 dV/dt / V): the rotation's part of dV/dt
+        dv_rot, _, _ = rotation_terms(r, y[ly.Y_LAT], v, sin_gam, cos_gam, y[ly.Y_HEADING], prm[ly.P_OMEGA])
+        drag_rate_true += 2.0 * drag * dv_rot / v
     return drag, lift, g, drag_rate_true, sin_gam, cos_gam
 
 

@@ -65,7 +65,9 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
     b.append(Block("table", rows=[
         ["Quantity", "Value"],
         ["planet", f"r0 {pl.radius_km:g} km, mu {pl.mu_m3s2:g} m^3/s^2, rho0 {pl.density_ref_kgm3:g} kg/m^3, "
-                   f"hs {pl.scale_height_m:g} m (spherical, non-rotating, exponential atmosphere)"],
+                   f"hs {pl.scale_height_m:g} m (spherical, "
+                   + (f"rotating at {pl.rotation_rad_s:g} rad/s" if pl.rotation_rad_s else "non-rotating")
+                   + ", exponential atmosphere)"],
         ["vehicle", f"ballistic coefficient {ve.ballistic_coefficient_kgm2:g} kg/m^2, L/D {ve.lift_to_drag:g}, "
                     "bank 0-180 deg"],
         ["initial state (Table 1)", f"h {e.altitude_km:g} km, V {e.speed_kms:g} km/s, gamma {e.flight_path_deg:g} deg, "
