@@ -435,8 +435,8 @@ def _default_command(**kw) -> str:
 def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | None" = None, runs: int | None = None,
                  laws: str | Sequence[str] | None = None, seed: int | None = None, save_trajectories: bool = False,
                  resume: bool = False, backend: str = "local", workers: int | None = None,
-                 scheduler: str | None = None, report: bool = False, progress: bool = False,
-                 log: Callable[[str], None] | None = None, _command: str = "") -> Campaign:
+                 scheduler: str | None = None, scheduler_timeout: float | None = None, report: bool = False,
+                 progress: bool = False, log: Callable[[str], None] | None = None, _command: str = "") -> Campaign:
     """Fly a paired Monte Carlo campaign into a folder (or complete an interrupted one).
 
     Every law flies the same draws; the results depend only on the configuration and
@@ -468,7 +468,10 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
         Local worker processes, 1 to 4 per usable CPU core (default: one per core).
     scheduler : str, optional
         With ``backend="dask"``: the address of an existing scheduler, e.g.
-        ``"tcp://10.0.0.5:8786"``.
+        ``"tcp://10.0.0.5:8786"`` (``tcp://`` or ``tls://``, HOST:PORT alone meaning tcp); its
+        form is checked at once, then the scheduler must answer before the folder is made.
+    scheduler_timeout : float, optional
+        With ``scheduler``: seconds in (0, 600] the scheduler has to answer (default 10).
     report : bool
         Then fly the nominal cases and build the report (``report.md``,
         ``report.html``), as ``entryguide compare-laws`` does.
@@ -491,7 +494,7 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
         without Dask installed (the message says how to install it).
     CampaignError
         ``out`` holds another campaign or is in use by another process, the options
-        differ from the campaign to resume, or the cluster cannot be reached.
+        differ from the campaign to resume, or no Dask scheduler answers at ``scheduler``.
     OutputError
         ``out`` cannot be written.
     CampaignInterrupted
@@ -514,23 +517,26 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
     laws = _campaign_laws(laws)
     if resume and out is None:
         raise ConfigError("--resume", "needs --out DIR, the folder of the campaign to complete")
-    from entryguide.backends import check_backend
+    from entryguide.backends import check_backend, probe_scheduler
 
-    check_backend(backend, workers, scheduler)  # before anything is read or written
+    choice = check_backend(backend, workers, scheduler, scheduler_timeout)  # before anything is read or written
     cfg = _config(config)
     plan = plan_with(cfg, runs, seed, laws, save_trajectories)
     folder = Path(out) if out is not None else default_folder("compare" if report else "montecarlo")
     command = _command or _default_command(out=str(folder), config=None if config is None else str(config),
                                            runs=runs, laws=laws, seed=seed, save_trajectories=save_trajectories,
                                            resume=resume, backend=None if backend == "local" else backend,
-                                           workers=workers, scheduler=scheduler, report=report)
+                                           workers=workers, scheduler=scheduler,
+                                           scheduler_timeout=scheduler_timeout, report=report)
     say = log or (lambda message: None)
     warn = log or (lambda message: warnings.warn(message, stacklevel=3))
     if resume:
         _check_resume_options(folder, config, cfg, runs, laws, seed, save_trajectories, warn)
+    if choice.scheduler is not None:  # a scheduler that does not answer leaves no folder (nor runs/) behind
+        probe_scheduler(choice.scheduler, choice.timeout)
     with campaign_lock(folder, command, create=not resume):  # owned from the campaign through the report
         result = fly_campaign(plan, folder, workers, resume, progress, command,
-                              on_start=lambda f: say(f"campaign folder: {f}"), backend=backend, scheduler=scheduler)
+                              on_start=lambda f: say(f"campaign folder: {f}"), backend=choice, scheduler=scheduler)
         campaign = Campaign(folder, result.plan, result.summary, result.manifest)
         if report:
             from entryguide.display import campaign_report

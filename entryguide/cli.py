@@ -114,7 +114,9 @@ BackendOpt = typer.Option("local", "--backend", metavar="NAME", show_default=Fal
                           "the default) or dask (a Dask cluster: the one at --scheduler, else a local one of --workers "
                           "processes; needs pip install \"entryguide[dask]\"). Results do not depend on it.")
 SchedulerOpt = typer.Option(None, "--scheduler", metavar="ADDRESS", help="With --backend dask: the address of a "
-                            "running Dask scheduler, e.g. tcp://10.0.0.5:8786.")
+                            "running Dask scheduler, tcp://HOST:PORT or tls://HOST:PORT, e.g. tcp://10.0.0.5:8786.")
+SchedulerTimeoutOpt = typer.Option(None, "--scheduler-timeout", metavar="S", help="With --scheduler: seconds in "
+                                   "(0, 600] the scheduler has to answer (default: 10).")
 
 
 def _factor(name: str):
@@ -204,6 +206,7 @@ def montecarlo(
                                            "history."),
     backend: str = BackendOpt,
     scheduler: Optional[str] = SchedulerOpt,
+    scheduler_timeout: Optional[float] = SchedulerTimeoutOpt,
     progress: bool = ProgressOpt,
     debug: bool = DebugOpt,
 ):
@@ -216,7 +219,7 @@ def montecarlo(
 
         campaign = _run_campaign(out=out, config=config, runs=runs, laws=law or None, seed=seed,
                                  save_trajectories=save_trajectories, resume=resume, backend=backend, workers=workers,
-                                 scheduler=scheduler, progress=progress)
+                                 scheduler=scheduler, scheduler_timeout=scheduler_timeout, progress=progress)
         typer.echo(display.campaign_report(campaign))
 
 
@@ -231,6 +234,7 @@ def compare_laws(
                                        "runs/compare-<time>)."),
     backend: str = BackendOpt,
     scheduler: Optional[str] = SchedulerOpt,
+    scheduler_timeout: Optional[float] = SchedulerTimeoutOpt,
     progress: bool = ProgressOpt,
     debug: bool = DebugOpt,
 ):
@@ -240,7 +244,8 @@ def compare_laws(
     """
     with _guard(debug):
         campaign = _run_campaign(out=out, config=config, runs=runs, laws=law or None, seed=seed, backend=backend,
-                                 workers=workers, scheduler=scheduler, report=True, progress=progress)
+                                 workers=workers, scheduler=scheduler, scheduler_timeout=scheduler_timeout,
+                                 report=True, progress=progress)
         typer.echo(f"report: {campaign.folder / 'report.md'} and {campaign.folder / 'report.html'}")
 
 
