@@ -261,7 +261,7 @@ def _recv(sock: socket.socket, n: int, deadline: float, first: bool = False) -> 
             if first and not data:
                 raise _NoScheduler("no Dask scheduler answered at {address} within {timeout} s (the server "
                                    "accepted the connection and sent nothing; --scheduler-timeout sets the "
-                                   "wait)") from None
+                                   "wait, tls:// reaches a TLS scheduler)") from None
             raise _NoScheduler("the server at {address} is not a Dask scheduler (it sent "
                                f"{_shown(data)} and then nothing within {{timeout}} s)") from None
         if not chunk:
@@ -313,14 +313,21 @@ def _request(sock: socket.socket, message: dict, deadline: float) -> bytes:
 
 
 def _probe_with_comm(address: str, timeout: float) -> None:
-    """tls://: distributed's comm and an identity request, all within ``timeout`` (a fresh event loop)."""
+    """tls://: distributed's comm and an identity request, all within ``timeout`` (a fresh event loop), with
+    Dask's TLS configuration (distributed.comm.tls.*)."""
     import asyncio
+    import ssl
 
     from distributed.comm import connect
     from distributed.security import Security
 
+    args = Security().get_connection_args("client")
+    if args.get("ssl_context") is None:
+        raise _NoScheduler("{address}: tls:// needs Dask's TLS configuration (distributed.comm.tls.ca-file, "
+                           "client.cert and client.key), and none is set")
+
     async def ask():
-        comm = await connect(address, timeout=timeout, **Security().get_connection_args("client"))
+        comm = await connect(address, timeout=timeout, **args)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
@@ -329,12 +336,19 @@ def _probe_with_comm(address: str, timeout: float) -> None:
 
     try:
         reply = asyncio.run(asyncio.wait_for(ask(), timeout))
-    except (asyncio.TimeoutError, TimeoutError):
-        raise _NoScheduler("no Dask scheduler answered at {address} within {timeout} s (--scheduler-timeout sets "
-                           "the wait)") from None
     except Exception as exc:  # noqa: BLE001 - one line whatever distributed or the server did
+        cause = exc.__cause__ or exc.__context__
+        if isinstance(exc, ssl.SSLError) or isinstance(cause, ssl.SSLError):
+            tls = exc if isinstance(exc, ssl.SSLError) else cause
+            raise _NoScheduler("the server at {address} is not a Dask scheduler speaking TLS ("
+                               + (" ".join(str(tls).split())[:120] or type(tls).__name__) + ")") from None
+        if isinstance(exc, (asyncio.TimeoutError, TimeoutError)) or "Timed out" in str(exc):
+            raise _NoScheduler("no Dask scheduler answered at {address} within {timeout} s (--scheduler-timeout "
+                               "sets the wait)") from None
+        if isinstance(cause, ConnectionRefusedError) or isinstance(exc, ConnectionRefusedError):
+            raise _NoScheduler("cannot reach a Dask scheduler at {address} (connection refused)") from None
         detail = " ".join(str(exc).split())[:160] or type(exc).__name__
-        raise _NoScheduler("cannot reach a Dask scheduler at {address} (" + detail + ")") from None
+        raise _NoScheduler("the server at {address} is not a Dask scheduler (" + detail + ")") from None
     if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
         raise _NoScheduler("the server at {address} is not a Dask scheduler (no Scheduler identity)")
 

@@ -254,3 +254,63 @@ def test_scheduler_probe_accepts_a_real_scheduler():
             return time.monotonic() - t0
 
     assert asyncio.run(main()) < 2
+
+
+# -------------------------------------------------------------------- tls:// -----
+
+@pytest.fixture
+def tls_config(tmp_path):
+    """Dask's TLS settings (client and scheduler) with a self-signed certificate for 127.0.0.1."""
+    import shutil
+
+    import dask
+
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl is needed to make a certificate")
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key), "-out", str(cert),
+                    "-days", "1", "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1"],
+                   check=True, capture_output=True, timeout=60)
+    tls = "distributed.comm.tls."
+    with dask.config.set({tls + "ca-file": str(cert), tls + "client.cert": str(cert), tls + "client.key": str(key),
+                          tls + "scheduler.cert": str(cert), tls + "scheduler.key": str(key)}):
+        yield
+
+
+@pytest.mark.parametrize("greeting,message", [
+    (b"HTTP/1.1 400 Bad Request\r\n\r\n", "the server at {address} is not a Dask scheduler"),
+    (None, "no Dask scheduler answered at {address} within 2 s"),
+])
+def test_scheduler_tls_at_a_hostile_server_is_one_line(tls_config, greeting, message):
+    server = FakeServer(greeting)
+    address = server.address.replace("tcp://", "tls://")
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(CampaignError) as err:
+            probe_scheduler(address, 2.0)
+    finally:
+        server.stop()
+    assert str(err.value).startswith("--scheduler: ") and message.format(address=address) in str(err.value)
+    assert "\n" not in str(err.value) and time.monotonic() - t0 < 6
+
+
+def test_scheduler_tls_real_scheduler_passes_and_its_tcp_address_does_not(tls_config):
+    import asyncio
+
+    import distributed
+    from distributed.security import Security
+
+    async def main():
+        async with distributed.Scheduler(host="tls://127.0.0.1", port=0, dashboard=False,
+                                         dashboard_address="127.0.0.1:0", security=Security()) as s:
+            loop = asyncio.get_running_loop()
+            await loop.run_in_executor(None, probe_scheduler, s.address, 5.0)  # passes
+            with pytest.raises(CampaignError, match="tls:// reaches a TLS scheduler"):
+                await loop.run_in_executor(None, probe_scheduler, s.address.replace("tls://", "tcp://"), 1.0)
+
+    asyncio.run(main())
+
+
+def test_scheduler_tls_without_tls_configuration_says_so():
+    with pytest.raises(CampaignError, match=r"^--scheduler: tls://127.0.0.1:1: tls:// needs Dask's TLS configuration"):
+        probe_scheduler("tls://127.0.0.1:1", 2.0)
