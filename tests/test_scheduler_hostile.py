@@ -208,10 +208,22 @@ def test_scheduler_default_timeout_bounds_a_silent_server(tmp_path, monkeypatch)
     ("tcp://127.0.0.1:8786/x", "error: --scheduler: must be a Dask scheduler address tcp://HOST:PORT (or "
                                "tls://HOST:PORT) with PORT in 1 to 65535, got 'tcp://127.0.0.1:8786/x'"),
 ])
-def test_scheduler_malformed_address_is_refused_at_once(tmp_path, address, message):
-    r, wall = campaign(tmp_path, address)
-    assert_one_line(r, wall, tmp_path, message)
-    assert r.stderr == message + "\n"
+def test_scheduler_malformed_address_is_refused_at_once(tmp_path, monkeypatch, address, message):
+    from typer.testing import CliRunner
+
+    from entryguide.cli import app
+
+    monkeypatch.chdir(tmp_path)
+    t0 = time.monotonic()
+    r = CliRunner().invoke(app, ["montecarlo", "--runs", "2", "--backend", "dask", "--scheduler", address])
+    assert (r.exit_code, r.output) == (2, message + "\n")
+    assert time.monotonic() - t0 < 5 and os.listdir(tmp_path) == []  # no connection tried (imports only)
+
+
+def test_scheduler_garbage_from_the_shell_is_one_line_at_once(tmp_path):
+    """The issue's `--scheduler garbage`: was the right line after 45 s and a 9-line `Exception ignored` tail."""
+    r, wall = campaign(tmp_path, "garbage")
+    assert_one_line(r, wall, tmp_path, "error: --scheduler: must be a Dask scheduler address tcp://HOST:PORT")
 
 
 @pytest.mark.parametrize("value", ["0", "-1", "601", "nan", "inf"])
