@@ -9,7 +9,8 @@ from pathlib import Path
 SINGLE_JSON_KEYS = (
     "status", "t_final_s", "h_final_km", "v_final_kms", "downrange_km", "downrange_error_km", "altitude_error_km",
     "crossrange_km", "lon_deg", "lat_deg", "gamma_final_deg", "saturation_time_s", "max_abs_drag_error_ms2",
-    "t_activation_s",
+    "t_activation_s", "peak_decel_g", "t_peak_decel_s", "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2",
+    "heat_load_jcm2",
 )
 
 
@@ -81,6 +82,10 @@ def single_report(flight, stored: dict | None = None, written: list | None = Non
         f"crossrange           {t['crossrange_km']:+.3f} km   (lon {t['lon_deg']:.4f} deg, lat {t['lat_deg']:.4f} deg)",
         f"time in saturation   {t['saturation_time_s']:.2f} s",
         f"max |drag error|     {t['max_abs_drag_error_ms2']:.4f} m/s^2   (feedback on {act})",
+        f"peak deceleration    {t['peak_decel_g']:.3f} g   (at {t['t_peak_decel_s']:.1f} s; Earth g)",
+        f"peak dyn. pressure   {t['peak_dynamic_pressure_kpa']:.3f} kPa",
+        f"peak heat rate       {t['peak_heat_rate_wcm2']:.2f} W/cm^2   (heat load {t['heat_load_jcm2']:.0f} J/cm^2; "
+        f"stagnation point, Sutton-Graves, nose radius {setup.vehicle.nose_radius_m:g} m)",
     ]
     if stored is not None:
         if matches(flight, stored):

@@ -34,6 +34,9 @@ class Planet:
     scale_height_m: float = spec(9354.5, 100.0, 1e6, "m", doc="density scale height hs")
     rotation_rad_s: float = spec(0.0, 0.0, 1e-2, "rad/s", doc="rotation rate Omega (0: non-rotating, the paper; "
                                  "Mars 7.0882e-5, sidereal day 88,642.7 s, NASA Mars Fact Sheet)")
+    heating_constant: float = spec(1.9027e-4, 0.0, 1.0, "kg^0.5/m", lo_open=True,
+                                   doc="Sutton-Graves constant k of q = k sqrt(rho / r_n) V^3: 1.9027e-4 for Mars' CO2 "
+                                       "atmosphere (Earth 1.7415e-4; Sutton & Graves, NASA TR R-376, 1971)")
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,9 @@ class Vehicle:
 
     ballistic_coefficient_kgm2: float = spec(115.0, 0.0, 1e5, "kg/m^2", lo_open=True, doc="m / (C_D S)")
     lift_to_drag: float = spec(0.18, 0.0, 5.0, "-", lo_open=True, doc="L/D")
+    nose_radius_m: float = spec(1.125, 0.0, 100.0, "m", lo_open=True,
+                                doc="nose radius r_n of the stagnation-point heating (MSL's 4.5 m 70-deg sphere-cone: "
+                                    "1.125 m, Edquist et al., AIAA 2009-4075)")
 
 
 @dataclass(frozen=True)
@@ -380,6 +386,8 @@ def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), param
     p[ly.P_RHO0] = pl.density_ref_kgm3
     p[ly.P_HS] = pl.scale_height_m
     p[ly.P_OMEGA] = pl.rotation_rad_s
+    p[ly.P_NOSE_RADIUS] = ve.nose_radius_m
+    p[ly.P_HEATING_K] = pl.heating_constant
     p[ly.P_BALLISTIC] = ve.ballistic_coefficient_kgm2
     p[ly.P_LOD] = ve.lift_to_drag
     p[ly.P_MASS_FACTOR] = factors.mass

@@ -20,6 +20,7 @@ from entryguide.model import Factors, Setup, initial_state, parameter_vector
 from entryguide.reference import Reference, build_reference
 
 NO_TABLE = np.zeros((1, 1))  # the law table of a law that has none
+STANDARD_GRAVITY = 9.80665  # m/s^2: decelerations in Earth g (CGPM 1901)
 
 
 def law_parameters(setup: Setup, law: str, bank_deg: float | None = None):
@@ -88,6 +89,9 @@ def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dic
 
     ``crossrange_km`` is the signed distance from the great circle through the entry
     point and the target (Table 1: longitude 12.2 deg, latitude 0), positive to its right.
+    Loads over the flight (at the RK4 step ends): ``peak_decel_g`` (sqrt(D^2 + L^2) in Earth g,
+    9.80665 m/s^2) and its time, ``peak_dynamic_pressure_kpa``, ``peak_heat_rate_wcm2`` (Sutton-Graves
+    stagnation-point convective heating, W/cm^2) and its integral ``heat_load_jcm2`` (J/cm^2).
     """
     out = np.atleast_2d(out)
     y = out[:, ly.O_Y0:ly.O_Y0 + ly.N_STATE]
@@ -118,6 +122,11 @@ def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dic
         "reversals": out[:, ly.O_REVERSALS].astype(np.int64),
         "max_abs_bank_rate_degs": np.degrees(out[:, ly.O_MAX_ABS_BANK_RATE]),
         "max_abs_bank_accel_degs2": np.degrees(out[:, ly.O_MAX_ABS_BANK_ACCEL]),
+        "peak_decel_g": out[:, ly.O_PEAK_DECEL] / STANDARD_GRAVITY,
+        "t_peak_decel_s": out[:, ly.O_T_PEAK_DECEL],
+        "peak_dynamic_pressure_kpa": out[:, ly.O_PEAK_DYN_PRESSURE] / 1e3,
+        "peak_heat_rate_wcm2": out[:, ly.O_PEAK_HEAT_RATE] / 1e4,
+        "heat_load_jcm2": out[:, ly.O_HEAT_LOAD] / 1e4,
         **extra,
     }
 

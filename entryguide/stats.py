@@ -22,6 +22,9 @@ BOUND_QUANTITIES = {
 #: the lateral channel (crossrange at V_f from the entry-to-target great circle; bank reversals)
 LATERAL_QUANTITIES = {"crossrange_km": "Crossrange (km)", "abs_crossrange_km": "Absolute crossrange (km)",
                       "reversals": "Bank reversals"}
+#: loads and heating over the flight (entryguide.simulate.terminal_table): what structures and thermal protection see
+LOAD_QUANTITIES = {"peak_decel_g": "Peak deceleration (Earth g)", "peak_dynamic_pressure_kpa": "Peak dynamic pressure (kPa)",
+                   "peak_heat_rate_wcm2": "Peak heat rate (W/cm^2)", "heat_load_jcm2": "Heat load (J/cm^2)"}
 STATISTICS = {
     "min": "Minimum",
     "max": "Maximum",
@@ -102,7 +105,8 @@ def summary_quantities(columns) -> list[str]:
     table's columns, carry them)."""
     cols = set(columns)
     return (list(QUANTITIES) + list(ABS_QUANTITIES) + [q for q in BOUND_QUANTITIES if q in cols]
-            + [q for q in LATERAL_QUANTITIES if q.replace("abs_", "") in cols])
+            + [q for q in LATERAL_QUANTITIES if q.replace("abs_", "") in cols]
+            + [q for q in LOAD_QUANTITIES if q in cols])
 
 
 def summary_columns(columns) -> list[str]:
@@ -232,6 +236,10 @@ def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") 
     text += "\n\n## Tails\n\n" + tails_markdown(summary)
     if "abs_crossrange_km" in set(summary["quantity"]):
         text += "\n\n## Lateral channel\n\n" + table3_markdown(summary, LATERAL_QUANTITIES)
+    if "peak_decel_g" in set(summary["quantity"]):
+        text += ("\n\n## Loads and heating\n\nPeak sensed deceleration, dynamic pressure and stagnation-point "
+                 "convective heat rate (Sutton-Graves) over the flight, and the heat load.\n\n"
+                 + table3_markdown(summary, LOAD_QUANTITIES) + "\n\n" + tails_markdown(summary, LOAD_QUANTITIES))
     if "downrange_excess_km" in set(summary["quantity"]):
         text += ("\n\n## What bounds the miss\n\nPer draw: the downrange error no bank history can remove "
                  "(`downrange_bound_km`) and the altitude error of an exact drag tracker (`altitude_floor_km`); "

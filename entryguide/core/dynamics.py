@@ -43,6 +43,20 @@ def aero_accelerations(radius, speed, prm):
 
 
 @njit
+def aero_loads(radius, speed, prm):
+    """Loads of the (dispersed) plant: sensed deceleration sqrt(D^2 + L^2) (m/s^2), dynamic pressure rho V^2/2 (Pa)
+    and the stagnation-point convective heat rate of Sutton & Graves (1971), k sqrt(rho / r_n) V^3 (W/m^2)."""
+    altitude = radius - prm[ly.P_R0]
+    q = 1.0
+    if has_profile(prm):
+        q, _ = profile_ratio(altitude, prm)
+    rho = density(altitude, prm[ly.P_RHO0], prm[ly.P_HS] * prm[ly.P_HS_FACTOR], prm[ly.P_DENSITY_FACTOR]) * q
+    drag, lift, _ = aero_accelerations(radius, speed, prm)
+    heat = prm[ly.P_HEATING_K] * math.sqrt(rho / prm[ly.P_NOSE_RADIUS]) * speed * speed * speed
+    return math.sqrt(drag * drag + lift * lift), 0.5 * rho * speed * speed, heat
+
+
+@njit
 def longitudinal_derivatives(r, v, cg, sg, drag, lift, cos_bank, g, r0):
     """(dr, dv, dgamma, ds)/dt of Eq. (4a), (4d), (4e) and (5), given cos and sin of gamma; SI.
 

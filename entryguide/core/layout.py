@@ -89,7 +89,9 @@ P_NOISE_SEED_HI = 56  # the run's noise seed, upper and lower 32 bits (exact in 
 P_NOISE_SEED_LO = 57
 P_GSTAR_RATE_ANALYTIC = 58  # 1: dg*/dt and dg*/dx1 by the chain rule (exact); 0: derivative filter, -alpha2/(eps0^2 g0)
 P_OMEGA = 59  # the planet's rotation rate, rad/s (0: non-rotating, the paper)
-P_LAW0 = 60  # first parameter of the law's block; each law names its slots from here
+P_NOSE_RADIUS = 60  # the vehicle's nose radius for the stagnation-point heating, m
+P_HEATING_K = 61  # Sutton-Graves constant of the atmosphere, kg^0.5/m (q = k sqrt(rho / r_n) V^3)
+P_LAW0 = 62  # first parameter of the law's block; each law names its slots from here
 N_LAW_PARAM = 24
 N_PARAM = P_LAW0 + N_LAW_PARAM  # a density-ratio profile, when present, follows: prm[N_PARAM + i]
 
@@ -178,6 +180,11 @@ O_REVERSALS = 6  # number of bank reversals
 O_MAX_ABS_BANK_RATE = 7  # max |flown bank rate|, rad/s
 O_MAX_ABS_BANK_ACCEL = 8  # max |flown bank acceleration|, rad/s^2
 MAX_REVERSALS = 16
-O_REVERSAL_T0 = 9  # times of the first MAX_REVERSALS reversals (nan: none), s
+O_PEAK_DECEL = 9  # peak sensed deceleration |D + L| of the plant, m/s^2 (at the step ends)
+O_T_PEAK_DECEL = 10  # its time, s
+O_PEAK_DYN_PRESSURE = 11  # peak dynamic pressure rho V^2 / 2, Pa
+O_PEAK_HEAT_RATE = 12  # peak stagnation-point convective heat rate (Sutton-Graves), W/m^2
+O_HEAT_LOAD = 13  # its integral over the flight (trapezoid on the steps), J/m^2
+O_REVERSAL_T0 = 14  # times of the first MAX_REVERSALS reversals (nan: none), s
 O_Y0 = O_REVERSAL_T0 + MAX_REVERSALS  # then the N_STATE final states
 N_OUT = O_Y0 + N_STATE

@@ -34,7 +34,7 @@ from entryguide.core.hermite import hermite
 from entryguide.core.actuator import bank_derivatives, clip, switching_functions
 from entryguide.core.atmosphere import gravity, has_profile
 from entryguide.core.drag import drag_rate_p_trig
-from entryguide.core.dynamics import aero_accelerations, plant_derivatives, rotation_terms
+from entryguide.core.dynamics import aero_accelerations, aero_loads, plant_derivatives, rotation_terms
 from entryguide.core.lateral import initial_sign, reversal_margin
 from entryguide.core.laws import law_activate, law_command, law_cycle, law_derivatives, law_project
 from entryguide.core.sensing import sense
@@ -439,6 +439,10 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
         y[ly.Y_BANK_RATE] = 0.0
     closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, k1, aux)
     _sides(aux, sides)
+    peak_decel, peak_q, peak_heat = aero_loads(y[ly.Y_R], y[ly.Y_V], prm)
+    t_peak_decel = t
+    heat_rate = peak_heat
+    heat_load = 0.0
     full_steps = 0
     last_recorded = -1
     for _ in range(max_steps):
@@ -507,6 +511,14 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
         for i in range(ly.N_AUX):
             aux[i] = aux_new[i]
         t += h
+        decel, dyn_pressure, heat_next = aero_loads(y[ly.Y_R], y[ly.Y_V], prm)
+        heat_load += 0.5 * h * (heat_rate + heat_next)
+        heat_rate = heat_next
+        if decel > peak_decel:
+            peak_decel = decel
+            t_peak_decel = t
+        peak_q = max(peak_q, dyn_pressure)
+        peak_heat = max(peak_heat, heat_next)
         if not sampled and law_project(law, y, prm):
             closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, k1, aux)
         if abs(aux[ly.A_MONITOR]) > max_monitor:
@@ -583,6 +595,11 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     out[ly.O_REVERSALS] = n_rev
     out[ly.O_MAX_ABS_BANK_RATE] = max_rate if actuator else np.nan
     out[ly.O_MAX_ABS_BANK_ACCEL] = max_accel if actuator else np.nan
+    out[ly.O_PEAK_DECEL] = peak_decel
+    out[ly.O_T_PEAK_DECEL] = t_peak_decel
+    out[ly.O_PEAK_DYN_PRESSURE] = peak_q
+    out[ly.O_PEAK_HEAT_RATE] = peak_heat
+    out[ly.O_HEAT_LOAD] = heat_load
     for i in range(n):
         out[ly.O_Y0 + i] = y[i]
     return n_rec

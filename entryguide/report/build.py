@@ -15,6 +15,7 @@ from entryguide.report.sections import (
     config_toml,
     dispersion_rows,
     lateral_blocks,
+    loads_blocks,
     law_parameters_text,
     loop_text,
     realism_blocks,
@@ -121,6 +122,7 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
 
     b.extend(sensitivity_blocks(config, runs, laws))
     b.extend(lateral_blocks(summary, laws, setup))
+    b.extend(loads_blocks(summary, laws, setup))
     b.extend(realism_blocks(folder, plan, runs, laws))
     b.extend(bounds_blocks(runs, laws, figs, requested=config.montecarlo.bounds))
     ctx = ReportContext(folder, plan, runs, summary, nominal_terminal, figs)

@@ -20,6 +20,7 @@ from entryguide.report.render import Block, fmt
 from entryguide.stats import (
     ABS_QUANTITIES,
     CI_LEVEL,
+    LOAD_QUANTITIES,
     QUANTITIES,
     STATISTICS,
     TAIL_LABELS,
@@ -309,5 +310,27 @@ def sensitivity_blocks(config, runs: pd.DataFrame, laws: list[str]) -> list[Bloc
                                  for r in sub.itertuples())
                 method = f"SRC (linear R^2 {fmt(r2, 2)}), eta^2"
             rows.append([law_heading(law), output, method, text])
+    b.append(Block("table", rows=rows))
+    return b
+
+
+def loads_blocks(summary: pd.DataFrame, laws: list[str], setup: Setup) -> list[Block]:
+    """Loads and heating per law: peak deceleration, dynamic pressure, heat rate and heat load, with their tails."""
+    if "peak_decel_g" not in set(summary["quantity"]):
+        return []
+    b = [Block("h2", "Loads and heating")]
+    b.append(Block("p", "Over the flight of every run with status `ok` (values at the RK4 step ends): the peak sensed "
+                        "deceleration sqrt(D^2 + L^2) in Earth g (9.80665 m/s^2), the peak dynamic pressure, the peak "
+                        "stagnation-point convective heat rate of Sutton & Graves (1971), q = k sqrt(rho / r_n) V^3 "
+                        f"with k = {setup.planet.heating_constant:g} kg^0.5/m and nose radius "
+                        f"{setup.vehicle.nose_radius_m:g} m, and its integral, the heat load. The 99.865th percentile "
+                        "is the 3-sigma high a review reads; its interval says whether these runs pin it."))
+    rows = [["Law", "quantity", "median", "99th percentile", "99.865th percentile [95 % CI]", "maximum"]]
+    for law in laws:
+        for q, label in LOAD_QUANTITIES.items():
+            r = summary_row(summary, law, q)
+            rows.append([law_heading(law), label, fmt(r["median"], 3), fmt(r["p99"], 3),
+                         f"{fmt(r['p99865'], 3)} {interval_text(r['p99865_ci_low'], r['p99865_ci_high'], 3)}",
+                         fmt(r["max"], 3)])
     b.append(Block("table", rows=rows))
     return b
