@@ -1,16 +1,12 @@
 """The flight-like loop: guidance cycle, bank actuator and lateral reversals (issue 10)."""
 import dataclasses
-import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from entryguide.config import load_config
-from entryguide.core.actuator import bank_derivatives
-from entryguide.core.lateral import deadband, lateral_angle
 from entryguide.laws import REGISTRY, USER_LAWS
-from entryguide.model import Actuator, Factors, Guidance, Lateral, Numerics, Setup, parameter_vector
+from entryguide.model import Actuator, Factors, Guidance, Lateral, Numerics, Setup
 from entryguide.simulate import fly_entry
 
 FLIGHT = Setup(guidance=Guidance(1.0), actuator=Actuator("second-order"), lateral=Lateral(True))
@@ -54,34 +50,7 @@ def test_sampled_command_is_held_between_cycles(reference):
 
 
 # ------------------------------------------------------------------ actuator --
-
-def test_actuator_linear_response_matches_the_closed_form():
-    """Small step inside the limits: sigma'' = kp (c - sigma) - kd sigma' has a closed-form response."""
-    s = Setup(actuator=Actuator("second-order"))
-    prm = parameter_vector(s, "open-loop")
-    kp, kd, step = 0.56, 1.3, math.radians(2.0)
-
-    def rhs(t, x):
-        return list(bank_derivatives(step, x[0], x[1], prm))
-
-    sol = solve_ivp(rhs, (0.0, 10.0), [0.0, 0.0], rtol=1e-10, atol=1e-12, dense_output=True)
-    wn = math.sqrt(kp)
-    zeta = kd / (2.0 * wn)
-    wd = wn * math.sqrt(1.0 - zeta**2)
-    for t in (0.5, 2.0, 5.0, 10.0):
-        exact = step * (1.0 - math.exp(-zeta * wn * t) * (math.cos(wd * t) + zeta * wn / wd * math.sin(wd * t)))
-        assert sol.sol(t)[0] == pytest.approx(exact, rel=1e-7, abs=1e-12)
-
-
-def test_actuator_limits_rate_and_acceleration():
-    prm = parameter_vector(Setup(actuator=Actuator("second-order")), "open-loop")
-    rate, accel = bank_derivatives(math.pi, 0.0, 0.0, prm)  # a 180 deg step
-    assert rate == 0.0 and accel == pytest.approx(math.radians(5.0))
-    rate, accel = bank_derivatives(math.pi, 0.0, math.radians(25.0), prm)  # beyond the rate limit
-    assert rate == pytest.approx(math.radians(20.0)) and accel == 0.0
-    rate, accel = bank_derivatives(-math.pi, 0.0, math.radians(25.0), prm)  # braking is allowed
-    assert accel == pytest.approx(-math.radians(5.0))
-
+# (the kernel's own cases: tests/core/test_actuator.py)
 
 @pytest.mark.parametrize("law", ["nussbaum", "hgogl"])
 def test_flown_bank_never_exceeds_the_actuator_limits(law, reference):
@@ -109,26 +78,7 @@ def test_a_reversal_through_the_actuator_passes_through_lift_up(reference):
 
 
 # ------------------------------------------------------------------- lateral --
-
-def test_lateral_angle_equals_the_cross_track_formula():
-    """psi = -sin(d13) sin(b13 - b12): d13 the angle to the target, b13 its bearing, b12 the heading."""
-    rng = np.random.default_rng(7)
-    for _ in range(50):
-        lat, lon, lat_t, lon_t = rng.uniform(-0.6, 0.6, 4)
-        heading = rng.uniform(0, 2 * math.pi)
-        d13 = math.acos(math.sin(lat) * math.sin(lat_t) + math.cos(lat) * math.cos(lat_t) * math.cos(lon_t - lon))
-        b13 = math.atan2(math.sin(lon_t - lon) * math.cos(lat_t),
-                         math.cos(lat) * math.sin(lat_t) - math.sin(lat) * math.cos(lat_t) * math.cos(lon_t - lon))
-        expected = -math.sin(d13) * math.sin(b13 - heading)
-        assert lateral_angle(lat, lon, heading, lat_t, lon_t) == pytest.approx(expected, abs=1e-12)
-
-
-def test_deadband_is_quadratic_in_speed():
-    prm = parameter_vector(Setup(lateral=Lateral(True)), "open-loop")
-    v_sat = math.sqrt(4.2828e13 / 3397e3)
-    for v in (500.0, 3000.0, 6750.0):
-        assert deadband(v, prm) == pytest.approx(0.18 / 600.0 * (v / v_sat) ** 2 + 1.0 / 3397.0, rel=1e-12)
-
+# (the kernel's own cases: tests/core/test_lateral.py)
 
 @pytest.mark.parametrize("law", ["nussbaum", "hgogl", "open-loop", "pd-drag"])
 def test_reversals_bring_the_crossrange_in(law, reference):
