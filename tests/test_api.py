@@ -1,9 +1,12 @@
 """The Python API: its examples run, it imports light, it passes arguments through, and it fails cleanly."""
 import doctest
+import math
+import re
 import subprocess
 import sys
 import tempfile
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -11,8 +14,9 @@ import pytest
 
 import entryguide
 from entryguide import api
-from entryguide.model import Factors, Setup
-from entryguide.simulate import fly_entry
+from entryguide.model import Factors
+
+import test_golden as golden
 
 PUBLIC = ["fly", "run_campaign", "open_campaign", "build_report", "analyse_sensitivity", "list_laws",
           "design_reference"]
@@ -45,23 +49,48 @@ def test_import_is_light():
 
 
 def test_fly_passes_every_factor_to_its_own_plant_parameter():
-    flight = entryguide.fly("hgogl", mass_factor=1.03, density_factor=0.9, cl_factor=1.2, cd_factor=0.85)
-    direct = fly_entry(Setup(), "hgogl", Factors(mass=1.03, density=0.9, cl=1.2, cd=0.85))
-    assert pd.Series(flight.terminal).equals(pd.Series(direct.terminal))  # nan equals nan here
-    assert flight.factors == direct.factors
-    swapped = fly_entry(Setup(), "hgogl", Factors(mass=1.03, density=0.9, cl=0.85, cd=1.2))
+    """Oracle: Eq. (6)-(7) written again at the entry interface, D0 = f_rho rho0 exp(-h0/hs) v0^2 f_cd / (2 f_m B)
+    and L/D = 0.18 f_cl / f_cd, against the first row flown: a factor sent to another plant slot moves them."""
+    flight = entryguide.fly("hgogl", mass_factor=1.03, density_factor=0.9, cl_factor=1.2, cd_factor=0.85,
+                            trajectory=True)
+    first = flight.trajectory.iloc[0]
+    assert first["t_s"] == 0.0
+    drag0 = 0.9 * 0.0158 * math.exp(-126.1e3 / 9354.5) * 6750.0**2 * 0.85 / (2.0 * 1.03 * 115.0)
+    assert first["drag_ms2"] == pytest.approx(drag0, rel=1e-12)
+    assert (flight.trajectory["lift_ms2"] / flight.trajectory["drag_ms2"]).to_numpy() == pytest.approx(
+        0.18 * 1.2 / 0.85, rel=1e-12)
+    assert flight.factors == Factors(mass=1.03, density=0.9, cl=1.2, cd=0.85)
+    assert flight.terminal["status"] == "ok"
+    swapped = entryguide.fly("hgogl", mass_factor=1.03, density_factor=0.9, cl_factor=0.85, cd_factor=1.2)
     assert flight.terminal["downrange_km"] != swapped.terminal["downrange_km"]
-    assert flight.trajectory is None
+    assert swapped.trajectory is None  # only when asked
+
+
+def test_fly_with_defaults_is_the_pinned_nominal_flight():
+    """Oracle: tests/test_golden.py's nominal terminal values (single-flight set-up, no dispersion)."""
+    for law in ("nussbaum", "hgogl"):
+        t = entryguide.fly(law).terminal
+        t_final, downrange, h_final = golden.TERMINAL[("nominal", law)][:3]
+        assert t["status"] == "ok"
+        assert t["downrange_km"] == pytest.approx(downrange, abs=golden.KM)
+        assert t["h_final_km"] == pytest.approx(h_final, abs=golden.KM)
+        assert t["t_final_s"] == pytest.approx(t_final, abs=golden.S)
 
 
 def test_fly_reads_a_config_file(tmp_path):
+    """Oracles: the record spacing asked for, and the feedback switching on where [safeguards] says (sensed drag
+    2 m/s^2, later than the default's 1 m/s^2 at 33.129 s)."""
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[numerics]\nrecord_step_s = 2.0\n\n[observer]\nobserver_gain_eps = 1.5\n")
+    cfg.write_text("[numerics]\nrecord_step_s = 2.0\n\n[observer]\nobserver_gain_eps = 1.5\n\n"
+                   "[safeguards]\nactivation_drag_ms2 = 2.0\n")
     a = entryguide.fly("nussbaum", config=cfg, trajectory=True)
     assert np.allclose(np.diff(a.trajectory["t_s"].to_numpy()[:10]), 2.0)
     assert a.setup.observer.observer_gain_eps == 1.5
-    b = fly_entry(Setup(), "nussbaum")
-    assert a.terminal["downrange_km"] != b.terminal["downrange_km"]  # another observer, another flight
+    assert a.terminal["status"] == "ok"
+    tr = a.trajectory
+    first_on = int(np.argmax(tr["feedback_active"].to_numpy()))
+    assert tr["drag_ms2"].iloc[first_on - 1] < 2.0 <= tr["drag_ms2"].iloc[first_on]
+    assert a.terminal["t_activation_s"] > golden.TERMINAL_MORE[("nominal", "nussbaum")][2] + 1.0
 
 
 @pytest.mark.parametrize("kwargs,field", [
@@ -78,13 +107,53 @@ def test_fly_raises_the_clis_clean_errors(kwargs, field):
     assert isinstance(info.value, entryguide.Error)
 
 
-def test_list_laws_is_the_registry_in_order():
-    from entryguide import laws as registry
+def _kernel_module_names():
+    """Every law module's NAME, read from the files of entryguide/core/laws (not through the registry)."""
+    folder = Path(entryguide.__file__).parent / "core" / "laws"
+    names = {}
+    for path in sorted(folder.glob("*.py")):
+        found = re.search(r'^NAME = "([^"]+)"', path.read_text(), flags=re.M)
+        if found:
+            names[found.group(1)] = path
+    return names
+
+
+def test_list_laws_lists_every_flyable_law_module_once():
+    """Oracle: the law modules on disk (minus linear-bank, the reference designer's internal profile) and the
+    config loader, which accepts each listed parameter in the law's section and refuses an unknown key."""
+    from entryguide.config import config_from_dict
 
     infos = entryguide.list_laws()
-    assert [i.name for i in infos] == list(registry.USER_LAWS)
+    names = [i.name for i in infos]
+    assert len(set(names)) == len(names)
+    assert set(names) == set(_kernel_module_names()) - {"linear-bank"}
+    assert {"nussbaum", "hgogl"} <= set(names)  # the paper's two
+    for info in infos:
+        assert info.label and info.source
+        assert info.label.endswith("(idealisation)") == info.idealised
+        for key in info.parameters:
+            with pytest.raises(entryguide.ConfigError, match=key):
+                config_from_dict({info.name: {key: "not a number"}})
+        if info.parameters:
+            with pytest.raises(entryguide.ConfigError):
+                config_from_dict({info.name: {"no_such_key": 1.0}})
     nussbaum = next(i for i in infos if i.name == "nussbaum")
-    assert nussbaum.feedback and "alpha1" in nussbaum.parameters
+    assert nussbaum.feedback and {"alpha1", "alpha2", "alpha3", "eps0"} <= set(nussbaum.parameters)
+
+
+def test_list_laws_feedback_flag_is_what_the_law_flies():
+    """A feedback law flies the reference bank until the sensed drag reaches 1 m/s^2 (at 33.129 s on the nominal
+    entry, tests/test_golden.py); a law without feedback is never switched on."""
+    activation = golden.TERMINAL_MORE[("nominal", "nussbaum")][2]
+    for info in entryguide.list_laws():
+        if info.name == "open-loop":
+            t = entryguide.fly(info.name, bank_deg=50.0).terminal
+        else:
+            t = entryguide.fly(info.name).terminal
+        if info.feedback:
+            assert t["t_activation_s"] == pytest.approx(activation, abs=golden.S), info.name
+        else:
+            assert math.isnan(t["t_activation_s"]), info.name
 
 
 @pytest.fixture(scope="module")
