@@ -6,6 +6,7 @@ import pytest
 from typer.testing import CliRunner
 
 from entryguide.cli import app
+from oracles import fly_constant_bank
 
 runner = CliRunner()
 
@@ -52,10 +53,19 @@ def test_single_out_writes_trajectory_with_units_in_columns(tmp_path):
     assert {"t_s", "drag_ref_ms2", "bank_deg"} <= set(ref.columns)
 
 
-def test_open_loop_constant_bank():
-    r = invoke("single", "--law", "open-loop", "--bank-deg", "50", "--json")
-    assert r.exit_code == 0
-    assert json.loads(r.output)["status"] == "ok"
+def test_open_loop_constant_bank(tmp_path):
+    """--bank-deg 50 flies 50 deg all the way (the trajectory's bank column), and the terminal state is that of
+    an independent integration of Eq. (4) at constant bank 50 deg (tests/oracles.py, DOP853)."""
+    r = invoke("single", "--law", "open-loop", "--bank-deg", "50", "--json", "--out", str(tmp_path))
+    assert r.exit_code == 0, r.output
+    obj = json.loads(r.output)
+    assert obj["status"] == "ok"
+    bank = pd.read_parquet(tmp_path / "trajectory.parquet")["bank_deg"]
+    assert len(bank) > 100 and bank.to_numpy() == pytest.approx(50.0, abs=1e-9)
+    t_final, downrange, altitude = fly_constant_bank(50.0)
+    assert obj["t_final_s"] == pytest.approx(t_final, abs=1e-6)  # measured 6e-9 s
+    assert obj["downrange_km"] == pytest.approx(downrange, abs=1e-6)  # 1 mm (measured 7 micrometres, RK4 at 0.2 s)
+    assert obj["h_final_km"] == pytest.approx(altitude, abs=1e-6)
 
 
 @pytest.mark.parametrize(
