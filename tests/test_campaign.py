@@ -70,10 +70,19 @@ def test_latin_hypercube_has_one_draw_per_stratum():
     assert (seeds == 5).all()
 
 
-def test_sobol_draws_are_reproducible_and_in_range():
-    a, _ = _unit_draws(MonteCarlo(runs=100, seed=6, sampling="sobol"), 4)
-    b, _ = _unit_draws(MonteCarlo(runs=100, seed=6, sampling="sobol"), 4)
-    assert np.array_equal(a, b) and a.min() > 0 and a.max() < 1
+def test_sobol_draws_are_a_balanced_net_in_range():
+    """Oracle: the defining property of a (scrambled) Sobol design, not a second draw.  Its first 64 points
+    put exactly one point in each 1/64 stratum of every dimension, and the first two dimensions form a
+    (0, 6, 2)-net: one point in each of the 8 x 8 boxes.  A seed changes the design (the pinned draws are in
+    tests/test_golden.py)."""
+    a, seeds = _unit_draws(MonteCarlo(runs=64, seed=6, sampling="sobol"), 4)
+    assert a.shape == (64, 4) and a.min() > 0 and a.max() < 1 and (seeds == 6).all()
+    for j in range(4):
+        assert sorted(np.floor(a[:, j] * 64).astype(int)) == list(range(64)), j
+    boxes = np.floor(a[:, 0] * 8).astype(int) * 8 + np.floor(a[:, 1] * 8).astype(int)
+    assert sorted(boxes) == list(range(64))
+    other, _ = _unit_draws(MonteCarlo(runs=64, seed=7, sampling="sobol"), 4)
+    assert not np.allclose(a, other)
 
 
 def test_per_run_seed_reproduces_the_draw_and_does_not_depend_on_run_count():
