@@ -111,12 +111,80 @@ def test_report_ablation_is_flown_on_the_campaigns_draws(report_dir):
     assert len(flown) == 24 * 9 and set(flown["run"]) == set(range(24))
 
 
+CLAIM_DR = "Downrange errors closer to zero with the proposed law (Table 3, Sec. 5)"
+CLAIM_ALT = "Altitude errors closer to zero with the proposed law (Table 3, Sec. 5)"
+CLAIM_X = "The Nussbaum gain handles the saturation (Remark 3, Eq. 24)"
+CLAIM_SAT = "The proposed law saturates for much shorter than HGOGL (Sec. 5, Fig. 4)"
+CLAIM_INTEGRAL = "The integral term is what further removes the uncertainties (Sec. 5)"
+
+
 def test_report_states_the_claims_with_their_verdicts(report_dir):
+    """The campaign's report has the claims table; verdicts on 24 runs are noise, so only their form is checked
+    here (the verdict logic is tested on constructed data below)."""
     md = (report_dir / "report.md").read_text()
     rows = _table_rows(md, "The paper's claims against this campaign")
-    assert rows["Downrange errors closer to zero with the proposed law (Table 3, Sec. 5)"]["verdict"] == "confirmed"
-    assert rows["Altitude errors closer to zero with the proposed law (Table 3, Sec. 5)"]["verdict"] == "refuted"
-    assert rows["The Nussbaum gain handles the saturation (Remark 3, Eq. 24)"]["verdict"] == "refuted: it never acts"
+    for claim in (CLAIM_DR, CLAIM_ALT, CLAIM_X, CLAIM_SAT, CLAIM_INTEGRAL):
+        assert rows[claim]["verdict"] in {"confirmed", "refuted", "not refuted", "refuted: it never acts"}, claim
+
+
+def _claim_runs(nussbaum_dr, hgogl_dr, nussbaum_alt, hgogl_alt, max_x=0.3, sat=(10.0, 20.0)):
+    rows = []
+    for law, dr, alt, s, x in (("nussbaum", nussbaum_dr, nussbaum_alt, sat[0], max_x),
+                               ("hgogl", hgogl_dr, hgogl_alt, sat[1], 0.0)):
+        for run, (d, a) in enumerate(zip(dr, alt)):
+            rows.append({"law": law, "run": run, "status": "ok", "downrange_error_km": d, "altitude_error_km": a,
+                         "saturation_time_s": s, "max_abs_nussbaum_x": x})
+    return pd.DataFrame(rows)
+
+
+def _verdicts(runs, ablation=None):
+    from entryguide.report import _claims_blocks
+    from entryguide.stats import summary_table
+
+    nominal = {"nussbaum": {"saturation_time_s": 1.0}, "hgogl": {"saturation_time_s": 2.0}}
+    blocks = _claims_blocks(runs, summary_table(runs), nominal, ablation, ["nussbaum", "hgogl"])
+    table = next(b for b in blocks if b.kind == "table").rows
+    return {row[0]: row[1] for row in table[1:]}
+
+
+SPREAD = [-3.0, 1.0, 4.0, -2.0, 0.5, -1.5]
+
+
+def test_claim_verdicts_follow_their_rules_on_constructed_campaigns():
+    """Errors halved run by run: smaller std and smaller |error| on every pair -> confirmed; doubled -> refuted.
+    |X| 0.3 gives N(X) = 0.975 (acts); shorter saturation -> confirmed, longer or equal -> refuted."""
+    half = [0.5 * v for v in SPREAD]
+    double = [2.0 * v for v in SPREAD]
+    better = _verdicts(_claim_runs(half, SPREAD, half, SPREAD, max_x=0.3, sat=(10.0, 20.0)))
+    assert better[CLAIM_DR] == "confirmed" and better[CLAIM_ALT] == "confirmed"
+    assert better[CLAIM_X] == "not refuted" and better[CLAIM_SAT] == "confirmed"
+    assert CLAIM_INTEGRAL not in better  # no ablation flown: not claimed either way
+    worse = _verdicts(_claim_runs(double, SPREAD, SPREAD, half, max_x=1e-4, sat=(20.0, 20.0)))
+    assert worse[CLAIM_DR] == "refuted" and worse[CLAIM_ALT] == "refuted"
+    assert worse[CLAIM_X] == "refuted: it never acts"  # N(1e-4) = 1 + 1e-8
+    assert worse[CLAIM_SAT] == "refuted"  # equal is not shorter
+
+
+def test_closer_to_zero_needs_both_a_smaller_spread_and_smaller_paired_errors():
+    """A constant 5 km bias has std 0 < HGOGL's, but a larger |error| on every pair: refuted."""
+    biased = [5.0] * len(SPREAD)
+    v = _verdicts(_claim_runs(biased, SPREAD, [0.1 * x for x in SPREAD], SPREAD))
+    assert v[CLAIM_DR] == "refuted" and v[CLAIM_ALT] == "confirmed"
+
+
+def test_integral_and_nussbaum_claims_read_the_ablation():
+    """Without the integral term the std grows -> confirmed (else refuted); N replaced by 1 flying a different
+    campaign means the gain does act even with a small |X|."""
+    half = [0.5 * v for v in SPREAD]
+    dn = float(np.std(half, ddof=1))
+    ablation = [{"key": "no_integral", "downrange_std_km": 3.0 * dn}, {"key": "hgogl", "downrange_std_km": 9.0},
+                {"key": "unit_nussbaum", "downrange_std_km": dn}]
+    v = _verdicts(_claim_runs(half, SPREAD, half, SPREAD, max_x=1e-4), ablation)
+    assert v[CLAIM_INTEGRAL] == "confirmed" and v[CLAIM_X] == "refuted: it never acts"
+    ablation[0]["downrange_std_km"] = 0.5 * dn
+    ablation[2]["downrange_std_km"] = 2.0 * dn
+    v = _verdicts(_claim_runs(half, SPREAD, half, SPREAD, max_x=1e-4), ablation)
+    assert v[CLAIM_INTEGRAL] == "refuted" and v[CLAIM_X] == "not refuted"
 
 
 def test_report_says_what_was_flown_and_how_to_reproduce(report_dir):
