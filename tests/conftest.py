@@ -1,5 +1,5 @@
-"""Shared fixtures: the default set-up and its reference (designed once per session), a small compare-laws folder,
-live processes."""
+"""Shared fixtures: the default set-up and its reference (designed once per session), the default 40-run campaign,
+a small compare-laws folder, live processes."""
 from pathlib import Path
 
 import pytest
@@ -21,6 +21,18 @@ def reference(setup):
 @pytest.fixture(scope="session")
 def config():
     return Config()
+
+
+@pytest.fixture(scope="session")
+def default_campaign(tmp_path_factory):
+    """The default campaign (Table 2, seed 20190425) of 40 runs in chunks of 10, both paper laws, one local
+    worker: flown once per session for tests/test_campaign.py, test_backends.py and test_golden.py; tests
+    must not damage its folder."""
+    from entryguide.campaign import plan_with, run_campaign
+    from entryguide.config import config_from_dict
+
+    config = config_from_dict({"montecarlo": {"runs": 40, "chunk_size": 10}})
+    return run_campaign(plan_with(config), tmp_path_factory.mktemp("default") / "c", workers=1, progress=False)
 
 
 @pytest.fixture(scope="session")

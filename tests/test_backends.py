@@ -41,8 +41,9 @@ def same_files(a: Path, b: Path) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def local_baseline(tmp_path_factory):
-    return run_campaign(plan_with(small()), tmp_path_factory.mktemp("local") / "c", workers=1, progress=False)
+def local_baseline(default_campaign):
+    """small() flown by one local worker: the session's default campaign (tests/conftest.py)."""
+    return default_campaign
 
 
 @pytest.fixture(scope="module")

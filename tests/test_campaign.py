@@ -97,9 +97,9 @@ def test_per_run_seed_reproduces_the_draw_and_does_not_depend_on_run_count():
 # ---------------------------------------------------------------- execution --
 
 @pytest.fixture(scope="module")
-def baseline(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("base")
-    return _run(folder, "c", small_config(), workers=1)
+def baseline(default_campaign):
+    """The default 40-run campaign (tests/conftest.py: small_config() flown by one worker, once per session)."""
+    return default_campaign
 
 
 def test_laws_fly_the_same_draws(baseline):
@@ -118,22 +118,9 @@ def test_results_identical_whatever_the_worker_count(tmp_path, baseline):
     pd.testing.assert_frame_equal(baseline.summary, two.summary)
 
 
-# the 40-run default campaign (seed 20190425), pinned: law -> quantity -> (mean, std)
-SUMMARY_GOLDEN = {
-    "nussbaum": {"downrange_error_km": (0.939208298968498, 15.186856594844011),
-                 "altitude_error_km": (-0.9054344805292089, 1.943606121141471),
-                 "downrange_excess_km": (10.851646752233535, 10.312961672589356),
-                 "altitude_residual_km": (-0.03222347583619311, 0.07933923970934363)},
-    "hgogl": {"downrange_error_km": (2.739762989665098, 23.671406751638376),
-              "altitude_error_km": (-0.945216254493846, 1.3503765059599184),
-              "downrange_excess_km": (17.00054751542737, 16.321201136655983),
-              "altitude_residual_km": (-0.07200524980083017, 0.6507596698061617)},
-}
-
-
 def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
     """summary.csv against the statistics written again from their definitions, the bound columns
-    against their definitions, and a few pinned values (so a change of physics or statistics fails)."""
+    against their definitions (its pinned values are in tests/test_golden.py)."""
     folder = baseline.folder
     runs = read_parquet(folder / "runs.parquet")
     required = {"law", "run", "seed", *FACTORS, "status", "t_final_s", "h_final_km", "downrange_km",
@@ -150,7 +137,7 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
     up, down = runs["downrange_lift_up_km"], runs["downrange_lift_down_km"]
     bound = np.where(up < 723.32, up - 723.32, np.where(down > 723.32, down - 723.32, 0.0))
     np.testing.assert_array_equal(runs["downrange_bound_km"], bound)
-    assert sorted(runs.loc[runs["downrange_bound_km"] != 0, "run"]) == [34, 34]  # 6.9 km short even lift up
+    assert (runs["downrange_bound_km"] != 0).any()  # some draw is short even lift up (run 34: tests/test_golden.py)
     assert (runs["downrange_km"] < runs["downrange_lift_up_km"]).all()  # no flown law goes farther than lift up
     np.testing.assert_allclose(runs["downrange_excess_km"],
                                runs["downrange_error_km"].abs() - runs["downrange_bound_km"].abs(), rtol=0, atol=1e-12)
@@ -171,15 +158,15 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
         for key, value in statistics(values).items():
             assert row[key] == pytest.approx(value, rel=1e-12, abs=1e-12), (q, key)
         assert row["n_ok"] == len(ok)
-        assert row["unreachable_share"] == pytest.approx(1 / 40, abs=1e-15)
-        if q in SUMMARY_GOLDEN[row["law"]]:
-            mean, std = SUMMARY_GOLDEN[row["law"]][q]
-            assert row["mean"] == pytest.approx(mean, abs=1e-9) and row["std"] == pytest.approx(std, abs=1e-9), q
+        draws = runs[runs["law"] == row["law"]]
+        assert row["unreachable_share"] == pytest.approx((draws["downrange_bound_km"] != 0).mean(), abs=1e-15)
     manifest = (folder / "manifest.json").read_text()
     for key in ("entryguide_version", "root_seed", "workers", "wall_time_s", "runs_per_s", "config"):
         assert f'"{key}"' in manifest
     md = (folder / "summary.md").read_text()
-    assert "| Minimum |" in md and "## What bounds the miss" in md and "| nussbaum | 8.7798 |" in md
+    assert "| Minimum |" in md and "## What bounds the miss" in md
+    excess = statistics(runs[(runs["law"] == "nussbaum") & (runs["status"] == "ok")]["downrange_excess_km"])
+    assert f"| nussbaum | {excess['median']:.4f} |" in md
 
 
 def test_existing_campaign_folder_is_refused_without_resume(baseline):

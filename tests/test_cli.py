@@ -31,12 +31,9 @@ def test_single_json_has_the_documented_keys():
                 "lon_deg", "lat_deg"):
         assert key in obj
     assert obj["density_factor"] == 0.9
-    # pinned (tests/test_golden.py's code version): HGOGL, density factor 0.9, single-case observer epsilon
-    assert obj["status"] == "ok"
-    assert obj["downrange_km"] == pytest.approx(724.5748613698893, abs=1e-9)
-    assert obj["downrange_error_km"] == pytest.approx(724.5748613698893 - 723.32, abs=1e-9)
-    assert obj["altitude_error_km"] == pytest.approx(9.038026897240343 - 10.0, abs=1e-9)
-    assert obj["t_final_s"] == pytest.approx(226.6866734279544, abs=1e-9)
+    assert obj["status"] == "ok"  # the values of this flight are pinned in tests/test_golden.py
+    assert obj["downrange_error_km"] == pytest.approx(obj["downrange_km"] - 723.32, abs=1e-12)
+    assert obj["altitude_error_km"] == pytest.approx(obj["h_final_km"] - 10.0, abs=1e-12)
 
 
 def test_single_out_writes_trajectory_with_units_in_columns(tmp_path):

@@ -8,7 +8,11 @@ and say why in its commit message.
 
 Cases: the nominal vehicle (single-flight observer epsilon 1.78 s) and, with the campaign
 observer epsilon 0.425 s, two Table 2 corners and the first three draws of the default campaign
-(seed 20190425), each flown by both laws; open-loop flights at constant bank 0 and 180 deg.
+(seed 20190425), each flown by both laws; open-loop flights at constant bank 0 and 180 deg; the
+flight-like loop and the realistic dispersions; the `single` command's JSON; the default 40-run
+campaign's summary; the ablation rows of the 24-run compare-laws report.  This is the only module
+that pins results: the other tests check against definitions and independent computations (some
+read the values here, e.g. tests/test_api.py).
 """
 import math
 
@@ -204,3 +208,88 @@ def test_flight_like_and_realistic_terminal_values_are_pinned(case, law, realism
     assert t["h_final_km"] == pytest.approx(h_final, abs=KM)
     assert t["crossrange_km"] == pytest.approx(crossrange, abs=KM)
     assert t["reversals"] == reversals
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# golden values formerly pinned beside the tests that produce them (tests/test_cli.py, test_campaign.py,
+# test_report.py), moved here unchanged so that a deliberate change of results re-pins this one module
+
+# `entryguide single --law hgogl --json --density-factor 0.9` (single-case observer epsilon; pinned at 4c9c814's
+# code version): downrange_km, h_final_km, t_final_s
+SINGLE_CLI_HGOGL_DENSITY_09 = (724.5748613698893, 9.038026897240343, 226.6866734279544)
+
+
+def test_single_cli_json_is_pinned():
+    import json
+
+    from typer.testing import CliRunner
+
+    from entryguide.cli import app
+
+    r = CliRunner().invoke(app, ["single", "--law", "hgogl", "--json", "--density-factor", "0.9"])
+    assert r.exit_code == 0, r.output
+    obj = json.loads(r.output)
+    downrange, h_final, t_final = SINGLE_CLI_HGOGL_DENSITY_09
+    assert obj["status"] == "ok"
+    assert obj["downrange_km"] == pytest.approx(downrange, abs=KM)
+    assert obj["downrange_error_km"] == pytest.approx(downrange - 723.32, abs=KM)
+    assert obj["altitude_error_km"] == pytest.approx(h_final - 10.0, abs=KM)
+    assert obj["t_final_s"] == pytest.approx(t_final, abs=S)
+
+
+# the 40-run default campaign (seed 20190425, tests/conftest.py default_campaign): law -> quantity -> (mean, std)
+SUMMARY_GOLDEN = {
+    "nussbaum": {"downrange_error_km": (0.939208298968498, 15.186856594844011),
+                 "altitude_error_km": (-0.9054344805292089, 1.943606121141471),
+                 "downrange_excess_km": (10.851646752233535, 10.312961672589356),
+                 "altitude_residual_km": (-0.03222347583619311, 0.07933923970934363)},
+    "hgogl": {"downrange_error_km": (2.739762989665098, 23.671406751638376),
+              "altitude_error_km": (-0.945216254493846, 1.3503765059599184),
+              "downrange_excess_km": (17.00054751542737, 16.321201136655983),
+              "altitude_residual_km": (-0.07200524980083017, 0.6507596698061617)},
+}
+SUMMARY_UNREACHABLE_RUNS = [34]  # 6.9 km short even lift up: unreachable share 1/40
+SUMMARY_MD_EXCESS_ROW = "| nussbaum | 8.7798 |"  # summary.md, "What bounds the miss": median excess of nussbaum
+
+
+def test_default_campaign_summary_is_pinned(default_campaign):
+    import pandas as pd
+
+    folder = default_campaign.folder
+    runs = pd.read_parquet(folder / "runs.parquet")
+    for law in ("nussbaum", "hgogl"):
+        rows = runs[runs["law"] == law]
+        assert sorted(rows.loc[rows["downrange_bound_km"] != 0, "run"]) == SUMMARY_UNREACHABLE_RUNS, law
+    summary = pd.read_csv(folder / "summary.csv")
+    for _, row in summary.iterrows():
+        assert row["unreachable_share"] == pytest.approx(1 / 40, abs=1e-15)
+        if row["quantity"] in SUMMARY_GOLDEN[row["law"]]:
+            mean, std = SUMMARY_GOLDEN[row["law"]][row["quantity"]]
+            assert row["mean"] == pytest.approx(mean, abs=1e-9), (row["law"], row["quantity"])
+            assert row["std"] == pytest.approx(std, abs=1e-9), (row["law"], row["quantity"])
+    assert SUMMARY_MD_EXCESS_ROW in (folder / "summary.md").read_text()
+
+
+# the ablation rows of the 24-run compare-laws report (tests/conftest.py compare_folder, seed 20190425; flown at
+# 8d58a64) that the campaign's own statistics do not cross-check: downrange mean and std, altitude std (km),
+# nominal downrange error (m)
+ABLATION_GOLDEN = {
+    "without the integral term (alpha3 = 0)": ("5.53", "24.67", "1.338", "-13.9"),
+    "damping-gain cap 1.0 1/s": ("2.21", "16.30", "1.928", "-392.9"),
+    "damping-gain cap 3.0 1/s": ("3.27", "15.82", "1.941", "353.2"),
+    "no damping term (cap 1e-9 1/s), k = 2.7 1/s": ("2.98", "15.83", "1.940", "-9.0"),
+    "dg*/dt by the chain rule (gstar_rate = analytic)": ("3.22", "16.02", "1.942", "-9.0"),
+}
+
+
+def test_report_ablation_variants_keep_their_golden_values(compare_folder):
+    """A change to a variant's configuration, or to the part of the law it exercises, moves its row."""
+    from test_report import _table_rows
+
+    rows = _table_rows((compare_folder / "report.md").read_text(), "Ablation: which part of the paper's law does what")
+    for name, (mean, std, alt_std, nominal) in ABLATION_GOLDEN.items():
+        row = rows[name]
+        assert row["runs ok"] == "24/24", name
+        got = (row["downrange mean (km)"], row["downrange std (km)"], row["altitude std (km)"],
+               row["nominal downrange error (m)"])
+        assert got == (mean, std, alt_std, nominal), name

@@ -270,26 +270,3 @@ def test_variants_fly_on_at_most_variant_runs_draws_paired_with_the_campaign(com
     for label, key in (("Average", "mean"), ("Standard deviation", "std")):
         row = next(line for line in section.splitlines() if line.startswith(f"| Downrange error (km): {label} |"))
         assert row.split("|")[2].strip() == f"{statistics(first)[key]:.4f}"  # nussbaum, default gains
-
-
-
-# golden values of the ablation rows the campaign's own statistics do not cross-check (24 draws, seed 20190425;
-# flown at 8d58a64): downrange mean and std, altitude std (km), nominal downrange error (m)
-ABLATION_GOLDEN = {
-    "without the integral term (alpha3 = 0)": ("5.53", "24.67", "1.338", "-13.9"),
-    "damping-gain cap 1.0 1/s": ("2.21", "16.30", "1.928", "-392.9"),
-    "damping-gain cap 3.0 1/s": ("3.27", "15.82", "1.941", "353.2"),
-    "no damping term (cap 1e-9 1/s), k = 2.7 1/s": ("2.98", "15.83", "1.940", "-9.0"),
-    "dg*/dt by the chain rule (gstar_rate = analytic)": ("3.22", "16.02", "1.942", "-9.0"),
-}
-
-
-def test_report_ablation_variants_keep_their_golden_values(report_dir):
-    """A change to a variant's configuration, or to the part of the law it exercises, moves its row."""
-    rows = _table_rows((report_dir / "report.md").read_text(), "Ablation: which part of the paper's law does what")
-    for name, (mean, std, alt_std, nominal) in ABLATION_GOLDEN.items():
-        row = rows[name]
-        assert row["runs ok"] == "24/24", name
-        got = (row["downrange mean (km)"], row["downrange std (km)"], row["altitude std (km)"],
-               row["nominal downrange error (m)"])
-        assert got == (mean, std, alt_std, nominal), name
