@@ -36,6 +36,27 @@ def default_campaign(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def uninterrupted(tmp_path_factory):
+    """``uninterrupted(runs, chunk, laws=None)``: that campaign (defaults otherwise) flown without interruption by
+    two local workers, once per session and shape: the reference the kill-and-resume tests compare with (a
+    campaign's files do not depend on the worker count or backend: test_campaign, test_backends)."""
+    from entryguide.campaign import plan_with, run_campaign
+    from entryguide.config import config_from_dict
+
+    flown = {}
+
+    def get(runs, chunk, laws=None):
+        key = (runs, chunk, tuple(laws) if laws else None)
+        if key not in flown:
+            mc = {"runs": runs, "chunk_size": chunk, **({"laws": list(laws)} if laws else {})}
+            flown[key] = run_campaign(plan_with(config_from_dict({"montecarlo": mc})),
+                                      tmp_path_factory.mktemp("uninterrupted") / "c", workers=2, progress=False)
+        return flown[key]
+
+    return get
+
+
+@pytest.fixture(scope="session")
 def compare_folder(tmp_path_factory):
     """A compare-laws folder of 24 runs (chunks of 8), its config beside it as c.toml; tests must not damage it."""
     from typer.testing import CliRunner

@@ -194,7 +194,7 @@ def _parts(folder: Path) -> int:
 
 
 @pytest.mark.slow
-def test_worker_sigkilled_from_outside_on_an_existing_cluster(tmp_path):
+def test_worker_sigkilled_from_outside_on_an_existing_cluster(tmp_path, uninterrupted):
     """`dask scheduler` and two `dask worker` processes (no nanny: a killed worker stays dead); one is SIGKILLed
     while `entryguide montecarlo --backend dask --scheduler ADDRESS` flies: the other one finishes the campaign."""
     _needs_dask()
@@ -202,7 +202,7 @@ def test_worker_sigkilled_from_outside_on_an_existing_cluster(tmp_path):
     procs = [scheduler, *workers]
     try:
         cfg = tmp_path / "c.toml"
-        cfg.write_text("[montecarlo]\nruns = 600\nchunk_size = 20\n")
+        cfg.write_text("[montecarlo]\nruns = 200\nchunk_size = 10\n")
         out = tmp_path / "killed"
         campaign = subprocess.Popen([sys.executable, "-m", "entryguide", "montecarlo", "--config", str(cfg), "--out",
                                      str(out), "--backend", "dask", "--scheduler", address, "--no-progress"],
@@ -216,9 +216,7 @@ def test_worker_sigkilled_from_outside_on_an_existing_cluster(tmp_path):
         output, _ = campaign.communicate(timeout=300)
         assert campaign.returncode == 0, output
         assert "Traceback" not in output and f"on Dask at {address}" in output
-        ref = run_campaign(plan_with(config_from_dict({"montecarlo": {"runs": 600, "chunk_size": 20}})),
-                           tmp_path / "ref", workers=2, progress=False)
-        assert same_files(ref.folder, out) == []
+        assert same_files(uninterrupted(200, 10).folder, out) == []
     finally:
         for p in procs:
             p.kill()
@@ -241,7 +239,8 @@ def _start_cluster(tmp_path: Path, n_workers: int):
 
 
 @pytest.mark.slow
-def test_a_lost_scheduler_is_a_clean_error_and_resume_completes(tmp_path, monkeypatch):
+def test_a_lost_scheduler_is_a_clean_error_and_resume_completes(tmp_path, monkeypatch, uninterrupted):
+    """200 hgogl runs (40 parts with the bounds): the scheduler is killed after 3 parts, well before the end."""
     _needs_dask()
     import threading
 
@@ -260,25 +259,23 @@ def test_a_lost_scheduler_is_a_clean_error_and_resume_completes(tmp_path, monkey
         threading.Thread(target=kill_scheduler, daemon=True).start()
         lost = f"^lost the Dask scheduler at {address} \\(.*\\); saved chunks are kept, re-run with --resume$"
         with pytest.raises(CampaignError, match=lost):
-            run_campaign(plan_with(small(runs=3000, chunk=20, laws=["hgogl"])), out, backend="dask",
+            run_campaign(plan_with(small(runs=200, chunk=10, laws=["hgogl"])), out, backend="dask",
                          scheduler=address, progress=False)
     finally:
         for p in (scheduler, *workers):
             p.kill()
             p.wait()
     assert _parts(out) >= 3 and not (out / "manifest.json").exists()
-    done = run_campaign(plan_with(small(runs=3000, chunk=20, laws=["hgogl"])), out, workers=2, resume=True,
+    done = run_campaign(plan_with(small(runs=200, chunk=10, laws=["hgogl"])), out, workers=2, resume=True,
                         progress=False)
-    ref = run_campaign(plan_with(small(runs=3000, chunk=20, laws=["hgogl"])), tmp_path / "ref", workers=2,
-                       progress=False)
-    assert same_files(ref.folder, done.folder) == []
+    assert same_files(uninterrupted(200, 10, ["hgogl"]).folder, done.folder) == []
 
 
 @pytest.mark.slow
-def test_local_dask_cluster_dies_with_its_campaign_and_local_resume_completes(tmp_path, live_group):
+def test_local_dask_cluster_dies_with_its_campaign_and_local_resume_completes(tmp_path, live_group, uninterrupted):
     _needs_dask()
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[montecarlo]\nruns = 1500\nchunk_size = 20\n")
+    cfg.write_text("[montecarlo]\nruns = 200\nchunk_size = 10\n")  # 60 parts: killed after 4
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "entryguide", "montecarlo", "--config", str(cfg), "--out", str(out),
                              "--backend", "dask", "--workers", "2", "--no-progress"], stdout=subprocess.DEVNULL,
@@ -297,9 +294,7 @@ def test_local_dask_cluster_dies_with_its_campaign_and_local_resume_completes(tm
     done = subprocess.run([sys.executable, "-m", "entryguide", "montecarlo", "--resume", "--out", str(out),
                            "--no-progress"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    ref = run_campaign(plan_with(config_from_dict({"montecarlo": {"runs": 1500, "chunk_size": 20}})), tmp_path / "ref",
-                       workers=2, progress=False)
-    assert same_files(ref.folder, out) == []
+    assert same_files(uninterrupted(200, 10).folder, out) == []
 
 
 def _children() -> list[str]:

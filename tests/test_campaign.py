@@ -210,9 +210,9 @@ def _cli(*args, env=None):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kill_after_parts", [1, 7, 19])
-def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, kill_after_parts):
+def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, kill_after_parts, uninterrupted):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[montecarlo]\nruns = 600\nchunk_size = 20\n")
+    cfg.write_text("[montecarlo]\nruns = 200\nchunk_size = 10\n")
     out = tmp_path / "killed"
     proc = subprocess.Popen(_cli("montecarlo", "--config", str(cfg), "--out", str(out), "--workers", "2",
                                  "--no-progress"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -228,14 +228,12 @@ def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, ki
     done = subprocess.run(_cli("montecarlo", "--resume", "--out", str(out), "--no-progress"), capture_output=True,
                           text=True)
     assert done.returncode == 0, done.stderr
-    ref = subprocess.run(_cli("montecarlo", "--config", str(cfg), "--out", str(tmp_path / "ref"), "--workers", "1",
-                              "--no-progress"), capture_output=True, text=True)
-    assert ref.returncode == 0, ref.stderr
+    ref = uninterrupted(200, 10).folder  # flown once per session (conftest), shared by the three kill points
     a = read_parquet(out / "runs.parquet")
-    b = read_parquet(tmp_path / "ref" / "runs.parquet")
-    assert len(a) == 1200 and not a.duplicated(["law", "run"]).any()
+    b = read_parquet(ref / "runs.parquet")
+    assert len(a) == 400 and not a.duplicated(["law", "run"]).any()
     pd.testing.assert_frame_equal(a, b)
-    assert (out / "summary.csv").read_text() == (tmp_path / "ref" / "summary.csv").read_text()
+    assert (out / "summary.csv").read_text() == (ref / "summary.csv").read_text()
 
 
 def test_saved_trajectories_are_a_partitioned_dataset(tmp_path):

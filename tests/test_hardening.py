@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 
 from entryguide.campaign import plan_with, run_campaign
 from entryguide.cli import app
-from entryguide.config import SETUP_SECTIONS, TOP_LEVEL, ConfigError, config_from_dict, load_config
+from entryguide.config import SETUP_SECTIONS, TOP_LEVEL, ConfigError, config_from_dict
 from entryguide.io import dumps_toml
 from entryguide.model import Dispersion, MonteCarlo
 
@@ -255,9 +255,9 @@ def test_unwritable_folder_is_a_clean_error(tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_cleanly_and_resume_completes(tmp_path, baseline):
+def test_ctrl_c_stops_cleanly_and_resume_completes(tmp_path, uninterrupted):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[montecarlo]\nruns = 1500\nchunk_size = 10\n")
+    cfg.write_text("[montecarlo]\nruns = 200\nchunk_size = 10\n")  # 60 parts: interrupted after 5
     out = tmp_path / "int"
     # SIGINT at its default, as for a command typed at a terminal: a shell starts a background job with SIGINT
     # ignored, the ignore survives exec, and a test suite launched with `&` would then see Ctrl-C do nothing
@@ -279,9 +279,8 @@ def test_ctrl_c_stops_cleanly_and_resume_completes(tmp_path, baseline):
                            "--no-progress"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     runs = pd.read_parquet(out / "runs.parquet")
-    assert len(runs) == 3000 and not runs.duplicated(["law", "run"]).any()
-    ref = run_campaign(plan_with(load_config(cfg)), tmp_path / "ref", workers=2, progress=False)
-    pd.testing.assert_frame_equal(ref.runs, runs)
+    assert len(runs) == 400 and not runs.duplicated(["law", "run"]).any()
+    pd.testing.assert_frame_equal(uninterrupted(200, 10).runs, runs)
 
 
 # ------------------------------------------- one owner, worker lifetime -----
@@ -357,9 +356,9 @@ def test_concurrent_campaigns_on_one_folder_never_mix(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
-def test_workers_end_when_the_campaign_process_dies(tmp_path, sig, live_group):
+def test_workers_end_when_the_campaign_process_dies(tmp_path, sig, live_group, uninterrupted):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[montecarlo]\nruns = 1500\nchunk_size = 20\n")
+    cfg.write_text("[montecarlo]\nruns = 200\nchunk_size = 10\n")  # 60 parts: killed after 4
     out = tmp_path / "killed"
     proc = subprocess.Popen(_entryguide("montecarlo", "--config", str(cfg), "--out", str(out), "--workers", "2",
                                         "--no-progress"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -379,8 +378,7 @@ def test_workers_end_when_the_campaign_process_dies(tmp_path, sig, live_group):
     done = subprocess.run(_entryguide("montecarlo", "--resume", "--out", str(out), "--no-progress"),
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    ref = run_campaign(plan_with(load_config(cfg)), tmp_path / "ref", workers=2, progress=False)
-    pd.testing.assert_frame_equal(ref.runs, pd.read_parquet(out / "runs.parquet"))
+    pd.testing.assert_frame_equal(uninterrupted(200, 10).runs, pd.read_parquet(out / "runs.parquet"))
 
 
 def test_worker_count_far_above_the_cores_is_refused(tmp_path):
