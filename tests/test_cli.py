@@ -193,7 +193,7 @@ def test_help_reads_cleanly_at_80_columns():
 @pytest.mark.parametrize(
     "args,line",
     [
-        (["single", "--law", "foo"], "error: --law: unknown law 'foo'; allowed: open-loop, hgogl, nussbaum, pd-drag"),
+        (["single", "--law", "foo"], "error: --law: unknown law 'foo'; allowed: "),  # the names: below
         (["montecarlo", "--law", "open-loopp"], "error: --law: unknown law 'open-loopp' (did you mean 'open-loop'?); allowed: "),
         (["montecarlo", "--runs", "1e3"], "error: Invalid value for '--runs'"),
         (["montecarlo", "--bogus"], "error: No such option: --bogus"),
@@ -207,6 +207,16 @@ def test_parser_and_value_errors_are_one_line(args, line):
     r = invoke(*args)
     assert r.exit_code == 2, r.output
     assert r.output.startswith(line) and len(r.output.splitlines()) == 1, r.output
+
+
+def test_unknown_law_error_lists_every_law_a_user_may_fly():
+    """Whatever laws are registered: the message names each flyable one (not the internal linear-bank)."""
+    from entryguide.laws import USER_LAWS
+
+    r = invoke("single", "--law", "foo")
+    assert r.exit_code == 2
+    allowed = r.output.strip().split("allowed: ")[1].split(", ")
+    assert allowed == list(USER_LAWS) and "linear-bank" not in allowed
 
 
 def test_out_errors_come_before_anything_else(tmp_path):
@@ -240,12 +250,9 @@ def test_a_huge_value_is_never_echoed_whole(tmp_path, option):
 
 
 @pytest.fixture(scope="module")
-def finished(tmp_path_factory):
-    """A small compare-laws folder, copied fresh for every test that damages it."""
-    out = tmp_path_factory.mktemp("fin") / "cmp"
-    r = invoke("compare-laws", "--runs", "6", "--out", str(out), "--no-progress")
-    assert r.exit_code == 0, r.output
-    return out
+def finished(compare_folder):
+    """A small compare-laws folder (the session's, tests/conftest.py), copied fresh for every test that damages it."""
+    return compare_folder
 
 
 def _damaged(finished, tmp_path, name):
@@ -270,7 +277,8 @@ def test_a_damaged_runs_table_is_named_with_its_fix(finished, tmp_path):
 
 
 def test_a_damaged_part_is_called_damaged_not_missing(finished, tmp_path):
-    folder, path = _damaged(finished, tmp_path, "parts/hgogl/runs-0000000-0000006.parquet")
+    first = sorted((finished / "parts" / "hgogl").glob("runs-0000000-*.parquet"))[0]  # holds run 3
+    folder, path = _damaged(finished, tmp_path, str(first.relative_to(finished)))
     r = invoke("single", "--from", str(folder), "--run", "3", "--law", "hgogl")
     assert r.exit_code == 2 and len(r.output.splitlines()) == 1, r.output
     assert r.output.startswith(f"error: {path} is damaged (") and "missing" not in r.output

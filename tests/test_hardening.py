@@ -328,13 +328,15 @@ def test_a_campaign_folder_is_owned_by_one_process(tmp_path):
 
 @pytest.mark.slow
 def test_concurrent_campaigns_on_one_folder_never_mix(tmp_path):
-    """Two campaigns with different seeds started together on one --out, ten times: one flies, one is refused."""
+    """Two campaigns with different seeds started together on one --out, four times: one flies, one is refused.
+    (Four races of 20-run campaigns, not ten of 60: the time is the processes' start-up; the lock itself is
+    checked deterministically by test_a_campaign_folder_is_owned_by_one_process.)"""
     from entryguide.campaign import sample_factors
 
     factors = ["mass_factor", "density_factor", "cl_factor", "cd_factor"]
-    for attempt in range(10):
+    for attempt in range(4):
         out = tmp_path / f"race{attempt}"
-        procs = {seed: subprocess.Popen(_entryguide("montecarlo", "--runs", "60", "--seed", str(seed), "--workers",
+        procs = {seed: subprocess.Popen(_entryguide("montecarlo", "--runs", "20", "--seed", str(seed), "--workers",
                                                     "1", "--out", str(out), "--no-progress"),
                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
                  for seed in (1, 2)}
@@ -348,7 +350,7 @@ def test_concurrent_campaigns_on_one_folder_never_mix(tmp_path):
         manifest = json.loads((out / "manifest.json").read_text())
         assert manifest["complete"] and manifest["root_seed"] == winners[0]
         runs = pd.read_parquet(out / "runs.parquet")
-        draws = sample_factors(config_from_dict({"montecarlo": {"runs": 60, "seed": winners[0]}}))
+        draws = sample_factors(config_from_dict({"montecarlo": {"runs": 20, "seed": winners[0]}}))
         for law in ("nussbaum", "hgogl"):
             mine = runs[runs["law"] == law].reset_index(drop=True)
             pd.testing.assert_frame_equal(mine[["run", "seed", *factors]], draws[["run", "seed", *factors]])

@@ -271,8 +271,9 @@ def test_closed_loop_matches_independent_implementation(law, factors, reference)
     assert t["t_final_s"] == pytest.approx(ref_terminal["t_final_s"], abs=5e-4)
 
 
+# (the nominal vehicle, 44 s of solve_ivp, is left out: its analytic-rate flight is pinned in tests/test_golden.py,
+# the ablation's chain-rule row, and the two dispersed cases check the chain rule against the cross-check)
 @pytest.mark.parametrize("factors", [Factors(1.05, 0.8, 0.7, 1.3),
-                                     pytest.param(Factors(), marks=pytest.mark.slow),
                                      pytest.param(Factors(0.97, 1.15, 1.2, 0.8), marks=pytest.mark.slow)])
 def test_analytic_gstar_rate_closed_loop_matches_independent_implementation(factors, reference):
     """gstar_rate = "analytic": the kernel's chain rule against the cross-check's central differences of g*
