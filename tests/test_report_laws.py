@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def flight_report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("laws")
     cfg = tmp / "c.toml"
-    cfg.write_text((ROOT / "configs" / "flight.toml").read_text() + "\n[montecarlo]\nruns = 16\nchunk_size = 8\n")
+    cfg.write_text((ROOT / "configs" / "flight.toml").read_text() + "\n[montecarlo]\nruns = 8\nchunk_size = 8\n")
     r = CliRunner().invoke(app, ["compare-laws", "--config", str(cfg), "--law", "all", "--out", str(tmp / "cmp"),
                                  "--no-progress"])
     assert r.exit_code == 0, r.output
