@@ -61,6 +61,9 @@ def test_actuator_limits_rate_and_acceleration(prm):
     assert rate == pytest.approx(-RATE_MAX) and accel == 0.0
     rate, accel = bank_derivatives(math.pi, 0.0, -math.radians(25.0), prm)
     assert accel == pytest.approx(ACCEL_MAX)
+    # exactly on the limit (where the located kink puts the state) the rate holds: no outward acceleration
+    assert bank_derivatives(math.pi, 0.0, RATE_MAX, prm) == (RATE_MAX, 0.0)
+    assert bank_derivatives(-math.pi, 0.0, -RATE_MAX, prm) == (-RATE_MAX, 0.0)
 
 
 def test_large_step_accelerates_at_the_limit_then_coasts_at_the_rate_limit(prm):
