@@ -6,6 +6,7 @@ import pytest
 from typer.testing import CliRunner
 
 from entryguide.cli import app
+from oracles import fly_constant_bank
 
 runner = CliRunner()
 
@@ -30,12 +31,9 @@ def test_single_json_has_the_documented_keys():
                 "lon_deg", "lat_deg"):
         assert key in obj
     assert obj["density_factor"] == 0.9
-    # pinned (tests/test_golden.py's code version): HGOGL, density factor 0.9, single-case observer epsilon
-    assert obj["status"] == "ok"
-    assert obj["downrange_km"] == pytest.approx(724.5748613698893, abs=1e-9)
-    assert obj["downrange_error_km"] == pytest.approx(724.5748613698893 - 723.32, abs=1e-9)
-    assert obj["altitude_error_km"] == pytest.approx(9.038026897240343 - 10.0, abs=1e-9)
-    assert obj["t_final_s"] == pytest.approx(226.6866734279544, abs=1e-9)
+    assert obj["status"] == "ok"  # the values of this flight are pinned in tests/test_golden.py
+    assert obj["downrange_error_km"] == pytest.approx(obj["downrange_km"] - 723.32, abs=1e-12)
+    assert obj["altitude_error_km"] == pytest.approx(obj["h_final_km"] - 10.0, abs=1e-12)
 
 
 def test_single_out_writes_trajectory_with_units_in_columns(tmp_path):
@@ -52,10 +50,19 @@ def test_single_out_writes_trajectory_with_units_in_columns(tmp_path):
     assert {"t_s", "drag_ref_ms2", "bank_deg"} <= set(ref.columns)
 
 
-def test_open_loop_constant_bank():
-    r = invoke("single", "--law", "open-loop", "--bank-deg", "50", "--json")
-    assert r.exit_code == 0
-    assert json.loads(r.output)["status"] == "ok"
+def test_open_loop_constant_bank(tmp_path):
+    """--bank-deg 50 flies 50 deg all the way (the trajectory's bank column), and the terminal state is that of
+    an independent integration of Eq. (4) at constant bank 50 deg (tests/oracles.py, DOP853)."""
+    r = invoke("single", "--law", "open-loop", "--bank-deg", "50", "--json", "--out", str(tmp_path))
+    assert r.exit_code == 0, r.output
+    obj = json.loads(r.output)
+    assert obj["status"] == "ok"
+    bank = pd.read_parquet(tmp_path / "trajectory.parquet")["bank_deg"]
+    assert len(bank) > 100 and bank.to_numpy() == pytest.approx(50.0, abs=1e-9)
+    t_final, downrange, altitude = fly_constant_bank(50.0)
+    assert obj["t_final_s"] == pytest.approx(t_final, abs=1e-6)  # measured 6e-9 s
+    assert obj["downrange_km"] == pytest.approx(downrange, abs=1e-6)  # 1 mm (measured 7 micrometres, RK4 at 0.2 s)
+    assert obj["h_final_km"] == pytest.approx(altitude, abs=1e-6)
 
 
 @pytest.mark.parametrize(
@@ -186,7 +193,7 @@ def test_help_reads_cleanly_at_80_columns():
 @pytest.mark.parametrize(
     "args,line",
     [
-        (["single", "--law", "foo"], "error: --law: unknown law 'foo'; allowed: open-loop, hgogl, nussbaum, pd-drag"),
+        (["single", "--law", "foo"], "error: --law: unknown law 'foo'; allowed: "),  # the names: below
         (["montecarlo", "--law", "open-loopp"], "error: --law: unknown law 'open-loopp' (did you mean 'open-loop'?); allowed: "),
         (["montecarlo", "--runs", "1e3"], "error: Invalid value for '--runs'"),
         (["montecarlo", "--bogus"], "error: No such option: --bogus"),
@@ -200,6 +207,16 @@ def test_parser_and_value_errors_are_one_line(args, line):
     r = invoke(*args)
     assert r.exit_code == 2, r.output
     assert r.output.startswith(line) and len(r.output.splitlines()) == 1, r.output
+
+
+def test_unknown_law_error_lists_every_law_a_user_may_fly():
+    """Whatever laws are registered: the message names each flyable one (not the internal linear-bank)."""
+    from entryguide.laws import USER_LAWS
+
+    r = invoke("single", "--law", "foo")
+    assert r.exit_code == 2
+    allowed = r.output.strip().split("allowed: ")[1].split(", ")
+    assert allowed == list(USER_LAWS) and "linear-bank" not in allowed
 
 
 def test_out_errors_come_before_anything_else(tmp_path):
@@ -233,12 +250,9 @@ def test_a_huge_value_is_never_echoed_whole(tmp_path, option):
 
 
 @pytest.fixture(scope="module")
-def finished(tmp_path_factory):
-    """A small compare-laws folder, copied fresh for every test that damages it."""
-    out = tmp_path_factory.mktemp("fin") / "cmp"
-    r = invoke("compare-laws", "--runs", "6", "--out", str(out), "--no-progress")
-    assert r.exit_code == 0, r.output
-    return out
+def finished(compare_folder):
+    """A small compare-laws folder (the session's, tests/conftest.py), copied fresh for every test that damages it."""
+    return compare_folder
 
 
 def _damaged(finished, tmp_path, name):
@@ -263,7 +277,8 @@ def test_a_damaged_runs_table_is_named_with_its_fix(finished, tmp_path):
 
 
 def test_a_damaged_part_is_called_damaged_not_missing(finished, tmp_path):
-    folder, path = _damaged(finished, tmp_path, "parts/hgogl/runs-0000000-0000006.parquet")
+    first = sorted((finished / "parts" / "hgogl").glob("runs-0000000-*.parquet"))[0]  # holds run 3
+    folder, path = _damaged(finished, tmp_path, str(first.relative_to(finished)))
     r = invoke("single", "--from", str(folder), "--run", "3", "--law", "hgogl")
     assert r.exit_code == 2 and len(r.output.splitlines()) == 1, r.output
     assert r.output.startswith(f"error: {path} is damaged (") and "missing" not in r.output
