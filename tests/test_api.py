@@ -108,12 +108,14 @@ def test_fly_raises_the_clis_clean_errors(kwargs, field):
 
 
 def _kernel_module_names():
-    """Every law module's NAME, read from the files of entryguide/core/laws (not through the registry)."""
+    """Every law module's name, read from the LAW specifications in the files of entryguide/core/laws (not through
+    the registry); the internal ones apart."""
     folder = Path(entryguide.__file__).parent / "core" / "laws"
     names = {}
     for path in sorted(folder.glob("*.py")):
-        found = re.search(r'^NAME = "([^"]+)"', path.read_text(), flags=re.M)
-        if found:
+        text = path.read_text()
+        found = re.search(r'^LAW = Law\(\s*name="([^"]+)"', text, flags=re.M)
+        if found and not re.search(r"^\s*internal=True,", text, flags=re.M):
             names[found.group(1)] = path
     return names
 
@@ -126,7 +128,7 @@ def test_list_laws_lists_every_flyable_law_module_once():
     infos = entryguide.list_laws()
     names = [i.name for i in infos]
     assert len(set(names)) == len(names)
-    assert set(names) == set(_kernel_module_names()) - {"linear-bank"}
+    assert set(names) == set(_kernel_module_names())
     assert {"nussbaum", "hgogl"} <= set(names)  # the paper's two
     for info in infos:
         assert info.label and info.source

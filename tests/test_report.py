@@ -152,7 +152,7 @@ def _claim_runs(nussbaum_dr, hgogl_dr, nussbaum_alt, hgogl_alt, max_x=0.3, sat=(
 
 
 def _verdicts(runs, ablation=None):
-    from entryguide.report import _claims_blocks
+    from entryguide.studies.yan2019.claims import claims_blocks as _claims_blocks
     from entryguide.stats import summary_table
 
     nominal = {"nussbaum": {"saturation_time_s": 1.0}, "hgogl": {"saturation_time_s": 2.0}}

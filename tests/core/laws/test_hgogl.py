@@ -28,19 +28,19 @@ def _state(x1_hat, x2_hat):
 
 
 def test_derived_gains_are_the_nussbaum_poles_without_the_integral(setup):
-    assert law_registry.get(hgogl.NAME).resolved(setup) == pytest.approx({"k1_per_s2": K1, "k2_per_s": K2},
+    assert law_registry.get(hgogl.LAW.name).resolved(setup) == pytest.approx({"k1_per_s2": K1, "k2_per_s": K2},
                                                                           rel=1e-15)
-    prm = parameter_vector(setup, hgogl.NAME)
+    prm = parameter_vector(setup, hgogl.LAW.name)
     assert prm[hgogl.P_K1] == pytest.approx(K1, rel=1e-15) and prm[hgogl.P_K2] == pytest.approx(K2, rel=1e-15)
     # derived from [nussbaum]: a changed eps0 moves them; an explicit gain wins
-    moved = law_registry.get(hgogl.NAME).resolved(setup.with_law("nussbaum", eps0=2.0))
+    moved = law_registry.get(hgogl.LAW.name).resolved(setup.with_law("nussbaum", eps0=2.0))
     assert moved == pytest.approx({"k1_per_s2": 3.0 / 4.0, "k2_per_s": 1.982 / 2.0}, rel=1e-15)
-    assert law_registry.get(hgogl.NAME).resolved(setup.with_law("hgogl", k1_per_s2=0.2))["k1_per_s2"] == 0.2
+    assert law_registry.get(hgogl.LAW.name).resolved(setup.with_law("hgogl", k1_per_s2=0.2))["k1_per_s2"] == 0.2
 
 
 @pytest.mark.parametrize("f,ddref,g0,x1,x1_hat,x2_hat,cos_applied", POINTS)
 def test_command_is_the_hgogl_law_written_again(f, ddref, g0, x1, x1_hat, x2_hat, cos_applied, make_meas, setup):
-    prm = parameter_vector(setup, hgogl.NAME)
+    prm = parameter_vector(setup, hgogl.LAW.name)
     meas = make_meas(M_F=f, M_DRAG_ACCEL_REF=ddref, M_G0=g0, M_X1=x1, M_DRAG_RATE_REF=0.7, M_COS_REF=0.6,
                      M_ACTIVE=1.0)
     aux = np.zeros(ly.N_AUX)
@@ -59,7 +59,7 @@ def test_observer_is_eq22_fed_the_flown_bank(f, ddref, g0, x1, x1_hat, x2_hat, c
                                              setup):
     """x1_hat' = x2_hat + h1/eps (x1 - x1_hat), x2_hat' = f - D*'' + g0 cos(sigma) + h2/eps^2 (x1 - x1_hat);
     the observer runs before the feedback is on, too."""
-    prm = parameter_vector(setup, hgogl.NAME)
+    prm = parameter_vector(setup, hgogl.LAW.name)
     meas = make_meas(M_F=f, M_DRAG_ACCEL_REF=ddref, M_G0=g0, M_X1=x1, M_COS_APPLIED=cos_applied, M_ACTIVE=active)
     dy = np.zeros(ly.N_STATE)
     hgogl.derivatives(0.0, _state(x1_hat, x2_hat), meas, prm, NO_TABLE, dy, np.zeros(ly.N_AUX))
@@ -72,7 +72,7 @@ def test_observer_is_eq22_fed_the_flown_bank(f, ddref, g0, x1, x1_hat, x2_hat, c
 
 def test_exact_estimates_give_the_designed_error_dynamics(make_meas, setup):
     """With x2_hat = x1' and the demand flown unsaturated, x1'' = f - D*'' + g0 u = -k1 x1 - k2 x1'."""
-    prm = parameter_vector(setup, hgogl.NAME)
+    prm = parameter_vector(setup, hgogl.LAW.name)
     f, ddref, g0, x1, x2 = 0.3, -0.05, -1.1, 0.8, -0.2
     meas = make_meas(M_F=f, M_DRAG_ACCEL_REF=ddref, M_G0=g0, M_X1=x1, M_ACTIVE=1.0)
     u = hgogl.command(0.0, _state(x1, x2), meas, prm, NO_TABLE, np.zeros(ly.N_AUX))

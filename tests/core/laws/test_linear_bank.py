@@ -13,9 +13,9 @@ NO_TABLE = np.zeros((1, 1))
 
 
 def _prm(v_hi, v_lo, bank_hi, bank_lo):
-    spec = law_registry.get(linear_bank.NAME)
+    spec = law_registry.get(linear_bank.LAW.name)
     params = spec.parameters(v_high_ms=v_hi, v_low_ms=v_lo, bank_at_v_high_deg=bank_hi, bank_at_v_low_deg=bank_lo)
-    return parameter_vector(Setup(), linear_bank.NAME, params=params)
+    return parameter_vector(Setup(), linear_bank.LAW.name, params=params)
 
 
 @pytest.mark.parametrize("speed,bank_deg", [
@@ -42,7 +42,7 @@ def test_bank_is_clipped_to_0_and_180_deg():
 
 
 def test_the_nominal_speed_nodes_are_the_entry_and_final_speeds():
-    defaults = {p.name: p.default for p in linear_bank.PARAMETERS}
+    defaults = {p.name: p.default for p in linear_bank.LAW.parameters}
     s = Setup()
     assert defaults["v_high_ms"] == s.entry.speed_kms * 1e3 and defaults["v_low_ms"] == s.targets.speed_final_ms
-    assert not law_registry.get(linear_bank.NAME).feedback
+    assert not law_registry.get(linear_bank.LAW.name).feedback

@@ -29,7 +29,7 @@ def _prm(**safeguards):
     s = Setup()
     if safeguards:
         s = dataclasses.replace(s, safeguards=dataclasses.replace(s.safeguards, **safeguards))
-    return parameter_vector(s, nussbaum.NAME)
+    return parameter_vector(s, nussbaum.LAW.name)
 
 
 def _state(x0, x1_hat, x2_hat, u, nuss_x, z):
@@ -70,7 +70,7 @@ def test_parameters_are_the_papers_and_packed_in_order():
     assert got == [A1, A2, A3, E0, TAU, GX, K]
     assert (prm[ly.P_DAMPING_CAP], prm[ly.P_NUSS_X_MAX], prm[ly.P_GSTAR_FILTER_TAU], prm[ly.P_GSTAR_MAX]) == (
         CAP, X_MAX, TAU_F, G_MAX)
-    assert law_registry.get(nussbaum.NAME).monitor == "max_abs_nussbaum_x"
+    assert law_registry.get(nussbaum.LAW.name).monitor == "max_abs_nussbaum_x"
 
 
 @pytest.mark.parametrize("f,ddref,g0,drag,x0,x1,x1_hat,x2_hat,u,nuss_x,z,cos_applied", POINTS)
@@ -193,6 +193,6 @@ def test_activation_resets_the_integral_and_x_and_starts_u_at_the_reference_bank
 
 
 def test_paper_literal_switches_every_safeguard_off():
-    prm = parameter_vector(Setup(safeguards=Safeguards.paper_literal()), nussbaum.NAME)
+    prm = parameter_vector(Setup(safeguards=Safeguards.paper_literal()), nussbaum.LAW.name)
     assert prm[ly.P_DAMPING_CAP] == prm[ly.P_NUSS_X_MAX] == prm[ly.P_GSTAR_MAX] == math.inf
     assert prm[ly.P_OBSERVER_SMOOTH_INPUT] == 1.0 and prm[ly.P_GSTAR_RATE_ANALYTIC] == 1.0

@@ -13,8 +13,8 @@ NO_TABLE = np.zeros((1, 1))
 
 
 def _prm(mode, bank_deg):
-    spec = law_registry.get(open_loop.NAME)
-    return parameter_vector(Setup(), open_loop.NAME, params=spec.parameters(mode=mode, bank_deg=bank_deg))
+    spec = law_registry.get(open_loop.LAW.name)
+    return parameter_vector(Setup(), open_loop.LAW.name, params=spec.parameters(mode=mode, bank_deg=bank_deg))
 
 
 @pytest.mark.parametrize("bank_deg", [0.0, 50.0, 90.0, 133.0, 180.0])
@@ -34,7 +34,7 @@ def test_mode_1_flies_the_reference_bank_whatever_the_state(make_meas):
 
 
 def test_has_no_feedback_no_states_and_writes_no_diagnostics(make_meas):
-    spec = law_registry.get(open_loop.NAME)
+    spec = law_registry.get(open_loop.LAW.name)
     assert not spec.feedback and spec.states == () and not hasattr(open_loop, "derivatives")
     aux = np.full(ly.N_AUX, 3.0)
     open_loop.command(0.0, np.zeros(ly.N_STATE), make_meas(M_COS_REF=0.5), _prm(0.0, 20.0), NO_TABLE, aux)

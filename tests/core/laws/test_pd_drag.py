@@ -25,7 +25,7 @@ def _p_again(drag, v, gamma, g):
     (3.0, 6400.0, -13.5, 3.45, 0.05, 1.1, -0.08, 0.6),
 ])
 def test_command_is_the_linearised_law_written_again(drag, v, gamma_deg, g, x1, rate_ref, g0, cos_ref, make_meas):
-    prm = parameter_vector(Setup(), pd_drag.NAME)
+    prm = parameter_vector(Setup(), pd_drag.LAW.name)
     assert (prm[pd_drag.P_KP], prm[pd_drag.P_KD]) == (KP, KD)
     gamma = math.radians(gamma_deg)
     meas = make_meas(M_DRAG=drag, M_V=v, M_GAMMA=gamma, M_G=g, M_X1=x1, M_DRAG_RATE_REF=rate_ref, M_G0=g0,
@@ -37,7 +37,7 @@ def test_command_is_the_linearised_law_written_again(drag, v, gamma_deg, g, x1, 
 
 def test_on_the_reference_the_law_flies_the_reference_bank(make_meas):
     """x1 = 0 and p = dD*/dt: no correction."""
-    prm = parameter_vector(Setup(), pd_drag.NAME)
+    prm = parameter_vector(Setup(), pd_drag.LAW.name)
     drag, v, gamma, g = 8.0, 5200.0, math.radians(-10.0), 3.6
     meas = make_meas(M_DRAG=drag, M_V=v, M_GAMMA=gamma, M_G=g, M_X1=0.0, M_DRAG_RATE_REF=_p_again(drag, v, gamma, g),
                      M_G0=-0.6, M_COS_REF=0.55)
@@ -47,10 +47,10 @@ def test_on_the_reference_the_law_flies_the_reference_bank(make_meas):
 
 def test_drag_above_the_reference_asks_for_more_lift_up(make_meas):
     """g0 < 0: a positive drag error raises cos(sigma) (more lift up, the vehicle climbs into thinner air)."""
-    prm = parameter_vector(Setup(), pd_drag.NAME)
+    prm = parameter_vector(Setup(), pd_drag.LAW.name)
     base = dict(M_DRAG=8.0, M_V=5200.0, M_GAMMA=math.radians(-10.0), M_G=3.6, M_DRAG_RATE_REF=0.0, M_G0=-0.6,
                 M_COS_REF=0.5)
     low = pd_drag.command(0.0, np.zeros(ly.N_STATE), make_meas(M_X1=0.0, **base), prm, NO_TABLE, np.zeros(ly.N_AUX))
     high = pd_drag.command(0.0, np.zeros(ly.N_STATE), make_meas(M_X1=1.0, **base), prm, NO_TABLE, np.zeros(ly.N_AUX))
     assert high - low == pytest.approx(KP / 0.6, rel=1e-13)
-    assert law_registry.get(pd_drag.NAME).feedback and law_registry.get(pd_drag.NAME).states == ()
+    assert law_registry.get(pd_drag.LAW.name).feedback and law_registry.get(pd_drag.LAW.name).states == ()
