@@ -3,7 +3,10 @@
 * ``sampling = "saltelli"``: first-order and total Sobol indices with 95 % bootstrap
   confidence intervals (SALib, Saltelli 2010 / Jansen estimators) over every draw
   dimension, the atmosphere's shape and the sensor noise included (they are
-  deterministic functions of their draws, so the decomposition holds).
+  deterministic functions of their draws, so the decomposition holds); each also at half
+  the base samples, flagged when its interval spans zero or it moved by more than its
+  half-width from N/2 to N, and the ranking called "not resolved" when the two largest
+  totals' intervals overlap (:func:`sobol_table`).
 * any other plan: standardised regression coefficients (SRC, with the R^2 of the linear
   model: SRC^2 sums to R^2 for independent inputs) and correlation ratios (eta^2, the
   share of the variance explained by the input alone, from 20 quantile bins), labelled as
@@ -36,24 +39,68 @@ def _input_columns(config) -> list[tuple[str, str | None]]:
     return [(name, columns.get(name)) for name in dimensions(config)]
 
 
-def sobol_indices(config, runs: pd.DataFrame, law: str, seed: int = 0) -> pd.DataFrame:
-    """First-order and total Sobol indices of each output for ``law`` (a Saltelli campaign)."""
+def _sobol(problem, y: np.ndarray, seed: int) -> dict:
     from SALib.analyze import sobol
 
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return sobol.analyze(problem, y, calc_second_order=False, conf_level=0.95, seed=seed)
+
+
+def sobol_table(problem, y: np.ndarray, seed: int = 0) -> pd.DataFrame:
+    """First-order and total Sobol indices of the outputs ``y`` of a Saltelli design (SALib's layout), with
+    their 95 % bootstrap half-widths, their values at half the base samples, and what is not resolved.
+
+    SALib's design (``SALib.sample.sobol``, no second order) is N blocks of D + 2 rows, one per point of
+    a 2D-dimensional Sobol sequence (A, the D cross-samples, B); its first N/2 blocks are the design of
+    the sequence's first N/2 points, so the indices at N/2 are those of the first half of the rows.
+    Per index: ``*_spans_zero`` when its interval contains 0 (not distinguishable from no effect),
+    ``*_moved`` when it changed by more than its half-width between N/2 and N (not converged).
+    ``rank`` orders the inputs by total index; ``ranking_resolved`` is False (the ranking is "not
+    resolved") when the intervals of the two largest totals overlap.
+    """
+    d = problem["num_vars"]
+    y = np.asarray(y, float)
+    n_base = len(y) // (d + 2)
+    res = _sobol(problem, y, seed)
+    half = n_base // 2
+    if half >= 2:
+        res_half = _sobol(problem, y[:half * (d + 2)], seed)
+    else:
+        res_half = {"S1": np.full(d, np.nan), "ST": np.full(d, np.nan)}
+    table = pd.DataFrame({"input": problem["names"], "n_base": n_base,
+                          "first_order": res["S1"], "first_order_ci95": res["S1_conf"],
+                          "first_order_at_half_n": res_half["S1"],
+                          "total": res["ST"], "total_ci95": res["ST_conf"], "total_at_half_n": res_half["ST"]})
+    for key in ("first_order", "total"):
+        value, width = table[key], table[f"{key}_ci95"]
+        table[f"{key}_spans_zero"] = ~((value - width > 0.0) | (value + width < 0.0))
+        # not converged: moved by more than the half-width (or the half-width itself is unknown)
+        table[f"{key}_moved"] = ~(np.abs(value - table[f"{key}_at_half_n"]) <= width)
+    order = np.argsort(-table["total"].to_numpy(), kind="stable")
+    table["rank"] = np.empty(d, dtype=np.int64)
+    table.loc[table.index[order], "rank"] = np.arange(1, d + 1)
+    resolved = True
+    if d >= 2:
+        a, b = table.iloc[order[0]], table.iloc[order[1]]
+        resolved = bool(a["total"] - a["total_ci95"] > b["total"] + b["total_ci95"])
+    table["ranking_resolved"] = resolved
+    return table
+
+
+def sobol_indices(config, runs: pd.DataFrame, law: str, seed: int = 0) -> pd.DataFrame:
+    """First-order and total Sobol indices of each output for ``law`` (a Saltelli campaign): :func:`sobol_table`."""
     dims = [name for name, _ in _input_columns(config)]
     problem = {"num_vars": len(dims), "names": dims, "bounds": [[0.0, 1.0]] * len(dims)}
     sub = runs[runs["law"] == law].sort_values("run")
-    rows = []
+    frames = []
     for column, label in OUTPUTS.items():
-        y = sub[column].to_numpy(float)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            res = sobol.analyze(problem, y, calc_second_order=False, conf_level=0.95, seed=seed)
-        for j, name in enumerate(dims):
-            rows.append({"law": law, "output": label, "input": name, "method": "Sobol",
-                         "first_order": res["S1"][j], "first_order_ci95": res["S1_conf"][j],
-                         "total": res["ST"][j], "total_ci95": res["ST_conf"][j]})
-    return pd.DataFrame(rows)
+        table = sobol_table(problem, sub[column].to_numpy(float), seed)
+        table.insert(0, "method", "Sobol")
+        table.insert(0, "output", label)
+        table.insert(0, "law", law)
+        frames.append(table)
+    return pd.concat(frames, ignore_index=True)
 
 
 def n_bins(n: int) -> int:
@@ -128,16 +175,40 @@ def analyse(folder: str | Path) -> pd.DataFrame:
     return table
 
 
+def _flags_text(r) -> str:
+    """The flags of one Sobol row: which index spans zero, which moved between N/2 and N."""
+    flags = [text for flag, text in ((r.first_order_spans_zero, "first order spans 0"),
+                                     (r.first_order_moved, "first order moved"),
+                                     (r.total_spans_zero, "total spans 0"), (r.total_moved, "total moved")) if flag]
+    return ", ".join(flags)
+
+
 def markdown(table: pd.DataFrame) -> str:
     """The sensitivity table, ranked by the main index, per law and output."""
     lines = []
     for (law, output), sub in table.groupby(["law", "output"], sort=False):
         if sub["method"].iloc[0] == "Sobol":
             sub = sub.sort_values("total", ascending=False)
-            lines.append(f"**{law}, {output} error** (Sobol indices, 95 % confidence half-widths)\n")
-            lines.append("| input | first order | total |\n|---|---:|---:|")
-            lines.extend(f"| {r.input} | {fmt(r.first_order, 3)} +- {fmt(r.first_order_ci95, 3)} | {fmt(r.total, 3)} +- "
-                         f"{fmt(r.total_ci95, 3)} |" for r in sub.itertuples())
+            n = int(sub["n_base"].iloc[0])
+            lines.append(f"**{law}, {output} error** (Sobol indices, 95 % bootstrap half-widths, N = {n} base "
+                         f"samples; in brackets the value at N/2 = {n // 2})\n")
+            lines.append("| input | first order | total | not resolved |\n|---|---:|---:|---|")
+            lines.extend(f"| {r.input} | {fmt(r.first_order, 3)} +- {fmt(r.first_order_ci95, 3)} "
+                         f"({fmt(r.first_order_at_half_n, 3)}) | {fmt(r.total, 3)} +- {fmt(r.total_ci95, 3)} "
+                         f"({fmt(r.total_at_half_n, 3)}) | {_flags_text(r)} |" for r in sub.itertuples())
+            top = sub.iloc[:2]
+            if not bool(sub["ranking_resolved"].iloc[0]):
+                lines.append(f"\nRanking **not resolved**: the intervals of the two largest totals overlap "
+                             f"({top['input'].iloc[0]} {fmt(top['total'].iloc[0], 3)} +- {fmt(top['total_ci95'].iloc[0], 3)}, "
+                             f"{top['input'].iloc[-1]} {fmt(top['total'].iloc[-1], 3)} +- "
+                             f"{fmt(top['total_ci95'].iloc[-1], 3)}); more runs are needed to rank them.")
+            else:
+                lines.append(f"\nRanking resolved: {top['input'].iloc[0]} has the largest total index, its "
+                             "interval clear of the next one's.")
+            if sub["first_order_moved"].any() or sub["total_moved"].any():
+                lines.append("Indices that moved by more than their half-width between N/2 and N have not "
+                             "converged; the first-order indices sum to "
+                             f"{fmt(sub['first_order'].sum(), 2)}, the totals to {fmt(sub['total'].sum(), 2)}.")
         else:
             sub = sub.sort_values("correlation_ratio", ascending=False)
             lines.append(f"**{law}, {output} error** (standardised regression coefficients, linear R^2 "
@@ -151,5 +222,5 @@ def markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["analyse", "sobol_indices", "regression_indices", "correlation_ratio", "markdown", "OUTPUTS",
+__all__ = ["analyse", "sobol_indices", "sobol_table", "regression_indices", "correlation_ratio", "markdown", "OUTPUTS",
            "ATMOSPHERE_SEED", "ATMOSPHERE_PROFILE", "NOISE_SEED"]

@@ -86,3 +86,74 @@ def test_sensitivity_command_on_a_saltelli_campaign_ranks_cd_first_for_downrange
     row = next(line for line in md.splitlines() if "| downrange |" in line and "| Sobol |" in line)
     top = dr.iloc[0]
     assert row.split("|")[4].strip().startswith(f"cd S1 {top['first_order']:.2f}, ST {top['total']:.2f}")
+
+
+def _linear_design(n_base, a, seed=11):
+    """A Saltelli design over len(a) uniform inputs (SALib's layout) and y = sum a_i x_i on it."""
+    from SALib.sample import sobol as saltelli
+
+    d = len(a)
+    problem = {"num_vars": d, "names": [f"x{j}" for j in range(d)], "bounds": [[0.0, 1.0]] * d}
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        x = saltelli.sample(problem, n_base, calc_second_order=False, scramble=True, seed=seed)
+    return problem, x @ np.asarray(a, float)
+
+
+def test_sobol_table_recovers_linear_indices_and_calls_them_resolved_at_large_n():
+    """y = x0 + 0.8 x1 + 0 x2 + 0 x3 on uniform inputs: S1 = ST = a_i^2 / sum a^2 = 0.61, 0.39, 0, 0 (uniform
+    variances cancel).  At N = 4096: recovered within their intervals, the nonzero ones neither span zero nor
+    moved since N/2, the zero ones span zero, the ranking (x0 over x1) resolved."""
+    from entryguide.sensitivity import sobol_table
+
+    a = np.array([1.0, 0.8, 0.0, 0.0])
+    share = a**2 / np.sum(a**2)
+    problem, y = _linear_design(4096, a)
+    t = sobol_table(problem, y, seed=3).set_index("input")
+    for j, name in enumerate(problem["names"]):
+        assert t.loc[name, "first_order"] == pytest.approx(share[j], abs=max(0.02, 1.5 * t.loc[name, "first_order_ci95"]))
+        assert t.loc[name, "total"] == pytest.approx(share[j], abs=max(0.02, 1.5 * t.loc[name, "total_ci95"]))
+    for name in ("x0", "x1"):
+        assert not t.loc[name, "first_order_spans_zero"] and not t.loc[name, "total_spans_zero"]
+        assert not t.loc[name, "first_order_moved"] and not t.loc[name, "total_moved"]
+    assert t.loc["x2", "total_spans_zero"] or t.loc["x2", "total"] < 1e-3
+    assert t["ranking_resolved"].all() and t.loc["x0", "rank"] == 1 and t.loc["x1", "rank"] == 2
+    assert (t["n_base"] == 4096).all()
+
+
+def test_sobol_table_at_half_n_is_the_first_half_of_the_design():
+    """The N/2 values equal SALib's indices of the first N/2 blocks analysed on their own, and that first
+    half is itself SALib's design of N/2 points (the Sobol sequence's prefix)."""
+    from SALib.analyze import sobol
+
+    from entryguide.sensitivity import sobol_table
+
+    a = [1.0, 0.5, 0.25, 0.0]
+    problem, y = _linear_design(256, a)
+    half_problem, y_half = _linear_design(128, a)
+    np.testing.assert_array_equal(y[:128 * 6], y_half)
+    t = sobol_table(problem, y, seed=3)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = sobol.analyze(problem, y_half, calc_second_order=False, seed=3)
+    np.testing.assert_allclose(t["first_order_at_half_n"], res["S1"], rtol=1e-12)
+    np.testing.assert_allclose(t["total_at_half_n"], res["ST"], rtol=1e-12)
+
+
+def test_sobol_table_flags_what_a_tiny_design_cannot_resolve():
+    """y = x0 + 0.9 x1 at N = 8: the two leading totals (0.55 and 0.45) cannot be told apart (ranking not
+    resolved; measured: x1 ranked above x0), and an index of an input that matters is flagged as spanning
+    zero or not converged (measured: x0's first order, 0.15 +- 0.44)."""
+    from entryguide.sensitivity import markdown, sobol_table
+
+    problem, y = _linear_design(8, [1.0, 0.9, 0.0, 0.0])
+    t = sobol_table(problem, y, seed=3)
+    assert not t["ranking_resolved"].any()
+    flagged = t["first_order_spans_zero"] | t["first_order_moved"] | t["total_spans_zero"] | t["total_moved"]
+    assert flagged[t["input"].isin(["x0", "x1"])].any()
+    table = t.assign(law="hgogl", output="downrange", method="Sobol", runs_not_ok=0)
+    assert "Ranking **not resolved**" in markdown(table)
