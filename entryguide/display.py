@@ -9,7 +9,7 @@ from pathlib import Path
 SINGLE_JSON_KEYS = (
     "status", "t_final_s", "h_final_km", "v_final_kms", "downrange_km", "downrange_error_km", "altitude_error_km",
     "crossrange_km", "lon_deg", "lat_deg", "gamma_final_deg", "saturation_time_s", "max_abs_drag_error_ms2",
-    "t_activation_s",
+    "t_activation_s", "range_to_target_km", "crossrange_to_target_km",
 )
 
 

@@ -364,6 +364,12 @@ class Config:
                      self.sensors))
 
 
+def cos_bank_max(setup: Setup) -> float:
+    """The loop's limit on |cos(sigma)|: cos(min bank) with reversals (|bank| in [min, 180 - min] deg), else 1."""
+    la = setup.lateral
+    return math.cos(math.radians(la.min_bank_deg)) if la.reversals else 1.0
+
+
 def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), params=None,
                      ref_dt: float = 1.0) -> np.ndarray:
     """The kernels' SI parameter vector for ``law`` flown by ``setup`` against plant ``factors``.
@@ -409,7 +415,7 @@ def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), param
     p[ly.P_LAT_DB_MIN] = la.deadband_min_km / pl.radius_km
     p[ly.P_LAT_V_SAT] = math.sqrt(pl.mu_m3s2 / (pl.radius_km * 1e3))  # circular speed at r0
     p[ly.P_LAT_ENABLE_DRAG] = la.enable_drag_ms2
-    p[ly.P_COS_BANK_MAX] = math.cos(math.radians(la.min_bank_deg)) if la.reversals else 1.0
+    p[ly.P_COS_BANK_MAX] = cos_bank_max(setup)
     p[ly.P_TARGET_LON] = math.radians(ta.longitude_deg)
     p[ly.P_TARGET_LAT] = math.radians(ta.latitude_deg)
     get(law).pack(setup, p, params)

@@ -16,7 +16,7 @@ import pandas as pd
 from entryguide import laws as law_registry
 from entryguide.core import layout as ly
 from entryguide.core.loop import fly, fly_batch
-from entryguide.model import Factors, Setup, initial_state, parameter_vector
+from entryguide.model import Factors, Setup, cos_bank_max, initial_state, parameter_vector
 from entryguide.reference import Reference, build_reference
 
 NO_TABLE = np.zeros((1, 1))  # the law table of a law that has none
@@ -83,11 +83,42 @@ def track_normal(setup: Setup) -> np.ndarray:
     return np.cross(track, r_hat0)
 
 
+def target_distances_km(setup: Setup, lon_rad, lat_rad) -> tuple[np.ndarray, np.ndarray]:
+    """(range_to_target_km, crossrange_to_target_km) of final positions (lon, lat in rad) on the sphere r0.
+
+    ``range_to_target_km``: the great-circle distance from the final position to the target
+    (``[targets] longitude_deg, latitude_deg``; Table 1: 12.2 deg E, 0 deg N), signed positive
+    when the vehicle stopped short: when its position projected on the great circle through the
+    entry point and the target lies before the target (the target still ahead), negative
+    beyond it.  ``crossrange_to_target_km``: the final position's signed distance from that great
+    circle, positive to its right (the same number as ``crossrange_km``, named here beside the
+    range).  Together they give the miss at the target; ``downrange_error_km`` instead compares the
+    flown track length with the target's.
+    """
+    r0_km = setup.planet.radius_km
+    lon, lat = np.asarray(lon_rad, float), np.asarray(lat_rad, float)
+    ta = setup.targets
+    t_lon, t_lat = math.radians(ta.longitude_deg), math.radians(ta.latitude_deg)
+    p = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=-1)
+    target = _unit(t_lat, t_lon)
+    e = setup.entry
+    e0 = _unit(math.radians(e.latitude_deg), math.radians(e.longitude_deg))
+    normal = track_normal(setup)
+    ahead = np.cross(e0, normal)  # in the entry-target plane, 90 deg from the entry point towards the target
+    along = lambda q: np.arctan2(q @ ahead, q @ e0)  # noqa: E731  angle along the great circle from the entry
+    angle = np.arctan2(np.linalg.norm(np.cross(p, target), axis=-1), p @ target)  # central angle to the target
+    sign = np.where(along(p) <= along(target), 1.0, -1.0)
+    return sign * r0_km * angle, r0_km * np.arcsin(np.clip(p @ normal, -1.0, 1.0))
+
+
 def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dict[str, np.ndarray]:
     """Named terminal quantities (user units) from kernel result rows ``out`` (n, N_OUT).
 
     ``crossrange_km`` is the signed distance from the great circle through the entry
     point and the target (Table 1: longitude 12.2 deg, latitude 0), positive to its right.
+    ``downrange_km`` is the flown track length s, ``downrange_error_km`` s minus the target's
+    (``[targets] downrange_km``); ``range_to_target_km`` and ``crossrange_to_target_km`` are
+    the miss as a distance to the target (:func:`target_distances_km`).
     """
     out = np.atleast_2d(out)
     y = out[:, ly.O_Y0:ly.O_Y0 + ly.N_STATE]
@@ -97,6 +128,7 @@ def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dic
     lon, lat = y[:, ly.Y_LON], y[:, ly.Y_LAT]
     r_hat = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=1)
     crossrange_km = r0_km * np.arcsin(np.clip(r_hat @ track_normal(setup), -1.0, 1.0))
+    to_target_km, cross_target_km = target_distances_km(setup, lon, lat)
     status = out[:, ly.O_STATUS].astype(int)
     monitor = law_registry.get(law).monitor if law else None
     extra = {monitor: out[:, ly.O_MAX_ABS_MONITOR]} if monitor else {}
@@ -110,6 +142,8 @@ def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dic
         "downrange_error_km": s_km - setup.targets.downrange_km,
         "altitude_error_km": h_km - setup.targets.altitude_final_km,
         "crossrange_km": crossrange_km,
+        "range_to_target_km": to_target_km,
+        "crossrange_to_target_km": cross_target_km,
         "lon_deg": np.degrees(lon),
         "lat_deg": np.degrees(lat),
         "saturation_time_s": out[:, ly.O_SAT_TIME],
@@ -126,13 +160,16 @@ def trajectory_frame(setup: Setup, rows: np.ndarray, law: str) -> pd.DataFrame:
     """Recorded kernel rows (m, N_RECORD) of ``law`` as a DataFrame with units in the column names.
 
     ``bank_deg`` is the flown bank (signed: + banks the lift to the right), ``bank_cmd_deg``
-    the commanded one; the law's own states and diagnostics follow, named by its module.
+    the commanded one: the demand limited as the loop limits it (|cos| <= cos(min bank) with
+    reversals, else 1) with the lateral sign; ``demand`` is the law's cos(sigma) before that
+    limit.  The law's own states and diagnostics follow, named by its module.
     """
     st = lambda i: rows[:, 1 + i]  # noqa: E731
     aux = lambda i: rows[:, ly.R_AUX0 + i]  # noqa: E731
     cos_bank = np.clip(aux(ly.A_COS_BANK), -1.0, 1.0)
     sign = np.where(st(ly.Y_BANK_SIGN) < 0.0, -1.0, 1.0)
-    cos_cmd = np.clip(aux(ly.A_DEMAND), -1.0, 1.0)
+    limit = cos_bank_max(setup)  # the loop's clip of the demand (core/loop.py closed_loop_rhs)
+    cos_cmd = np.clip(aux(ly.A_DEMAND), -limit, limit)
     spec = law_registry.get(law)
     if setup.actuator.model == "ideal":
         bank = sign * np.degrees(np.arccos(cos_bank))
