@@ -31,6 +31,9 @@ def _class_name(name: str) -> str:
 def _parameter_class(law: Law) -> type:
     fields = []
     for p in law.parameters:
+        if p.choices:  # a choice: the config shows the name, the kernel reads its position (pack)
+            fields.append((p.name, str, spec(p.default, unit=p.unit, doc=p.doc, choices=tuple(p.choices))))
+            continue
         kind = float if p.default is not None else float | None
         fields.append((p.name, kind, spec(p.default, p.lo, p.hi, p.unit, p.lo_open, p.hi_open, p.doc)))
     cls = dataclasses.make_dataclass(_class_name(law.name), fields, frozen=True)
@@ -126,7 +129,7 @@ class LawSpec:
         """Write the law's block (SI) and its generic flags into the parameter vector ``prm``."""
         values = self.resolved(setup, params)
         for i, p in enumerate(self.law.parameters):
-            prm[ly.P_LAW0 + i] = values[p.name] * p.si
+            prm[ly.P_LAW0 + i] = float(p.choices.index(values[p.name])) if p.choices else values[p.name] * p.si
         prm[ly.P_LAW_FEEDBACK] = 1.0 if self.feedback else 0.0
         cycle = self.law.cycle_parameter
         prm[ly.P_LAW_CYCLE] = values[cycle] if cycle else 0.0

@@ -28,7 +28,7 @@ def law_parameters_text(setup: Setup, law: str) -> str:
     spec = registry.get(law)
     values = spec.resolved(setup)
     units = {p.name: p.unit for p in spec.law.parameters}
-    text = ", ".join(f"{k} {v:.6g}" for k, v in values.items() if k in units)
+    text = ", ".join(f"{k} {v}" if isinstance(v, str) else f"{k} {v:.6g}" for k, v in values.items() if k in units)
     return (text or "no parameters") + (" (an idealisation)" if spec.idealised else "")
 
 

@@ -10,7 +10,11 @@ the sensed drag D and hdot = v sin(gamma):
 
     R_p   = R*(v) + F1(v) (D - D*(v)) + F2(v) (hdot - hdot*(v))     predicted range   (A1)
     u_cmd = u*(v) + K (R_togo - R_p) / F3(v),   R_togo = s_target - s                  (A2)
-    cos(sigma) demand = u_cmd / (L/D)_nominal                                          (A3)
+    cos(sigma) demand = u_cmd / (L/D)                                                  (A3)
+
+with (L/D) the vehicle's nominal L/D (``lod_source = "nominal"``, as asim's MSL model and
+MSL flew it; the default) or the sensed L/D of this instant, L/D = L_sensed / D_sensed
+(``lod_source = "sensed"``, as EDL-Py does).
 
 K is the over-control gain (MSL: 4).  R_togo is counted along the flown track (the
 project scores s - s_target), not as the great-circle angle to the target that asim
@@ -27,7 +31,7 @@ altitude-rate and range deviations from a velocity-indexed reference; Zheng, Cui
 AIAA 2015-2398: MSL starts range control when the filtered drag exceeds 1.96 m/s^2.
 Open implementations read: EDL-Py ``EntryGuidance/Apollo.py`` ((A1), (A2), bank
 arccos(u_cmd / sensed L/D), F3 floored) and asim ``guidance/guid_msl_prime.m`` ((A1),
-(A2) with the same signs, nominal L/D in (A3) as here).  Signs on this reference:
+(A2) with the same signs, nominal L/D in (A3), the default here).  Signs on this reference:
 F1 < 0 (more drag at the same speed: lower and denser, less range); F2 > 0 and F3 > 0
 down to about 600 m/s, where raising the flight path or the lift brakes the vehicle
 sooner (less gravity along the path) and both change sign.
@@ -44,12 +48,16 @@ PARAMETERS = (
     Param("start_drag_ms2", 1.96, 0.0, 1e3, "m/s^2", "range control on once the sensed drag reaches this (MSL: 0.2 g)"),
     Param("gain_hold_speed_ms", 800.0, 0.0, 1e4, "m/s",
           "below this speed F3 is held at its value there (chosen on seed-1 draws)"),
+    Param("lod_source", "nominal", 0.0, 1.0, "-",
+          "L/D that turns u_cmd into cos(sigma): nominal (MSL, asim) or sensed (EDL-Py)",
+          choices=("nominal", "sensed")),
 )
 STATES = ()
 DIAGNOSTICS = ("range_to_go_km", "predicted_range_km", "lodv_cmd")
 P_K = parameter_slot(PARAMETERS, "overcontrol_gain")
 P_START_DRAG = parameter_slot(PARAMETERS, "start_drag_ms2")
 P_HOLD_SPEED = parameter_slot(PARAMETERS, "gain_hold_speed_ms")
+P_LOD_SOURCE = parameter_slot(PARAMETERS, "lod_source")  # 0.0: nominal, 1.0: sensed (position in its choices)
 A_RANGE_TO_GO = diagnostic_slot(DIAGNOSTICS, "range_to_go_km")
 A_PREDICTED = diagnostic_slot(DIAGNOSTICS, "predicted_range_km")
 A_LODV_CMD = diagnostic_slot(DIAGNOSTICS, "lodv_cmd")
@@ -128,7 +136,10 @@ def command(t, y, meas, prm, tab, aux):
     aux[ly.A_SWITCH0 + 3] = speed - prm[P_HOLD_SPEED]  # and so is the gain hold
     demand = meas[ly.M_COS_REF]  # pre-bank: the reference bank
     if drag >= prm[P_START_DRAG]:
-        demand = u_cmd / prm[ly.P_LOD]  # (A3)
+        lod = prm[ly.P_LOD]
+        if prm[P_LOD_SOURCE] != 0.0 and drag > 0.0 and meas[ly.M_LIFT] > 0.0:
+            lod = meas[ly.M_LIFT] / drag  # the sensed L/D (EDL-Py)
+        demand = u_cmd / lod  # (A3)
     return demand
 
 

@@ -50,10 +50,14 @@ class Param(NamedTuple):
     ``derived_default(name, setup)`` gives it, or, when ``derived_from`` names a Python
     function outside ``core`` ("package.module:function", called as ``function(setup)``),
     that function does (e.g. a value of the designed reference trajectory).
+
+    ``choices``: a choice parameter (non-empty tuple of names): the config shows one of the names
+    (``default`` is one of them), and the kernel reads its position in ``choices`` as a float
+    (0.0, 1.0, ...); ``lo``, ``hi`` and ``si`` are then unused.
     """
 
     name: str
-    default: float | None
+    default: float | str | None
     lo: float
     hi: float
     unit: str = "-"
@@ -62,6 +66,7 @@ class Param(NamedTuple):
     hi_open: bool = False
     si: float = 1.0
     derived_from: str = ""
+    choices: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -167,6 +172,8 @@ def validate(module) -> Law:
             fail("parameters", f"{p!r} is not a Param")
         if p.default is None and law.derived_default is None and not p.derived_from:
             fail("parameters", f"{p.name} has no default, no derived_default and no derived_from")
+        if p.choices and p.default not in p.choices:
+            fail("parameters", f"{p.name}: default {p.default!r} is not one of its choices {list(p.choices)}")
     if len(set(names)) != len(names):
         fail("parameters", "names must be unique")
     if law.cycle_parameter is not None and law.cycle_parameter not in names:

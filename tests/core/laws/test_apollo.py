@@ -220,3 +220,46 @@ def test_predicted_range_matches_a_flown_perturbed_trajectory(table, nominal, se
     reference_range = _at(table, v, apollo.C_RANGE)
     assert abs(flown - reference_range) > 1e3  # the perturbation moves the range by more than 1 km
     assert abs(flown - predicted) < 0.03 * abs(flown - reference_range)
+
+
+# ------------------------------------------------------- the L/D source ------
+
+def test_lod_source_is_a_choice_parameter(tmp_path, setup):
+    """`[apollo] lod_source` takes "nominal" (default) or "sensed", packed as 0.0 / 1.0; anything else is a
+    one-line ConfigError naming the field and the allowed values."""
+    from entryguide.config import load_config
+    from entryguide.errors import ConfigError
+    from entryguide.model import parameter_vector
+
+    assert setup.laws.apollo.lod_source == "nominal"
+    assert parameter_vector(setup, "apollo")[apollo.P_LOD_SOURCE] == 0.0
+    path = tmp_path / "sensed.toml"
+    path.write_text('[apollo]\nlod_source = "sensed"\n')
+    sensed = load_config(path).setup
+    assert sensed.laws.apollo.lod_source == "sensed"
+    assert parameter_vector(sensed, "apollo")[apollo.P_LOD_SOURCE] == 1.0
+    path.write_text('[apollo]\nlod_source = "measured"\n')
+    with pytest.raises(ConfigError, match=r"lod_source.*allowed: \['nominal', 'sensed'\]") as err:
+        load_config(path)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("source", ["nominal", "sensed"])
+def test_demand_divides_the_lodv_command_by_the_chosen_lod(source, table, setup, make_meas):
+    """At a hand-chosen state past the start of range control: demand = u_cmd / (L/D), with L/D the vehicle's
+    nominal 0.18 or the sensed L/D = L / D of the state (0.15 here), u_cmd from (A2) written again."""
+    from entryguide.model import parameter_vector
+
+    config_setup = setup.with_law("apollo", lod_source=source)
+    prm = parameter_vector(config_setup, "apollo")
+    v, drag, lift, gamma, s = 3000.0, 90.0, 13.5, math.radians(-3.0), 575e3
+    meas = make_meas(M_V=v, M_DRAG=drag, M_LIFT=lift, M_GAMMA=gamma, M_S=s, M_COS_REF=0.5)
+    aux = np.zeros(ly.N_AUX)
+    demand = apollo.command(0.0, np.zeros(ly.N_STATE), meas, prm, table, aux)
+    hdot = v * math.sin(gamma)
+    predicted = (_at(table, v, apollo.C_RANGE) + _at(table, v, apollo.C_F1) * (drag - _at(table, v, apollo.C_DRAG))
+                 + _at(table, v, apollo.C_F2) * (hdot - _at(table, v, apollo.C_HDOT)))
+    u_cmd = _at(table, v, apollo.C_LODV) + 4.0 * (723.32e3 - s - predicted) / _at(table, v, apollo.C_F3)
+    lod = 0.18 if source == "nominal" else lift / drag
+    assert demand == pytest.approx(u_cmd / lod, rel=1e-12)
+    assert aux[apollo.A_LODV_CMD] == pytest.approx(u_cmd, rel=1e-12)
