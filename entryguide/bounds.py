@@ -19,16 +19,33 @@ corners (73 m of 5.9 km), far below the spread it is used to explain.  Exactly, 
 that ends at V_f with drag D_f: altitude error = floor - hs ln(D_f / D*_f).  It bounds drag
 tracking laws (a law that does not track D* may end elsewhere).
 
-**Downrange bound** (``downrange_bound_km``).  The same dispersed vehicle flown open loop at
-constant bank 0 deg (full lift up) and 180 deg (full lift down) from the entry interface, to V_f
-or the end of flight (``downrange_lift_up_km``, ``downrange_lift_down_km`` with their status).
-If the target lies between the two, the bound is 0; if lift up falls short it is the shortfall
-(negative), if lift down overshoots the overshoot (positive).  It assumes that full lift up and
-full lift down are the range extremes at V_f, as they are for this low-L/D vehicle (the test
-flies other bank histories on the draw with the largest shortfall and none goes farther).
+**Downrange bounds.**  The same dispersed vehicle flown open loop at constant bank 0 deg (full
+lift up) and 180 deg (full lift down) from the entry interface, to V_f or the end of flight.  If
+the target lies between the two, the bound is 0; if lift up falls short it is the shortfall
+(negative), if lift down overshoots the overshoot (positive).  Two such bounds per draw:
+
+* ``downrange_bound_km``, the **physical bound**: the two flights in the paper's ideal loop
+  (continuous guidance, ideal actuator, no reversals, no minimum bank: bank exactly 0 and 180 deg;
+  :func:`physical_setup`), with ``downrange_lift_up_km``, ``downrange_lift_down_km`` and their
+  ``lift_up_status``, ``lift_down_status``.  What no bank history can remove.
+* ``downrange_loop_bound_km``, the **loop bound**: the same flights in the campaign's own loop
+  (its guidance cycle, actuator, reversals and minimum-bank clamp: with ``configs/flight.toml``
+  "full lift up" is the 15 deg the loop allows), with ``downrange_loop_lift_up_km``,
+  ``downrange_loop_lift_down_km``, ``loop_lift_up_status``, ``loop_lift_down_status``.  What no
+  law flown through this loop can remove.  In the paper's loop the two are the same flights (and
+  are flown once).
+
+Full lift up is not exactly the range maximum: one switch from lift up to lift down at a speed
+v_s (a bang-bang history, searched over v_s by ``python scripts/bound_bang_bang.py --runs 1000
+--worst 1000``) goes farther on every one of the 54 draws of the default campaign (seed 20190425)
+that are short at full lift up, by 7.4 to 11.6 m, always with v_s at 556-562 m/s: lift down in the
+last seconds steepens the path, gravity along it slows the deceleration, and V_f comes later.
+The physical bound is therefore the range maximum within ``BANG_BANG_GAIN_M`` (12 m), far below
+the kilometre-scale misses it judges; ``tests/test_bounds.py`` flies the search on the worst draw.
 
 ``downrange_excess_km = |downrange_error_km| - |downrange_bound_km|`` is the part of a law's miss
-that a better bank history could have removed; ``altitude_residual_km = altitude_error_km -
+that a better bank history could have removed, ``downrange_loop_excess_km`` (against
+``downrange_loop_bound_km``) the part a better law in this loop could have removed; ``altitude_residual_km = altitude_error_km -
 altitude_floor_km`` the part of the altitude error that better drag tracking could have removed.
 """
 from __future__ import annotations
@@ -44,9 +61,16 @@ from entryguide.reference import Reference
 
 BOUNDS_PART = "_bounds"  #: name of the per-draw bounds' parts folder (not a law)
 LIFT_UP_DEG, LIFT_DOWN_DEG = 0.0, 180.0
-BOUND_COLUMNS = ("altitude_floor_km", "downrange_lift_up_km", "lift_up_status", "downrange_lift_down_km",
-                 "lift_down_status", "downrange_bound_km")
-DERIVED_COLUMNS = ("downrange_excess_km", "altitude_residual_km")
+BANG_BANG_GAIN_M = 12.0  #: m: full lift up is the range maximum within this (one late switch: at most 11.6 m)
+#: the physical bound (the paper's ideal loop) and the loop bound (the campaign's loop)
+PHYSICAL_COLUMNS = ("downrange_lift_up_km", "lift_up_status", "downrange_lift_down_km", "lift_down_status",
+                    "downrange_bound_km")
+LOOP_COLUMNS = ("downrange_loop_lift_up_km", "loop_lift_up_status", "downrange_loop_lift_down_km",
+                "loop_lift_down_status", "downrange_loop_bound_km")
+BOUND_COLUMNS = ("altitude_floor_km", *PHYSICAL_COLUMNS, *LOOP_COLUMNS)
+DERIVED_COLUMNS = ("downrange_excess_km", "altitude_residual_km", "downrange_loop_excess_km")
+#: what a runs table needs for the bound statistics (campaigns flown before the loop bound have these only)
+BASIC_BOUND_COLUMNS = ("altitude_floor_km", *PHYSICAL_COLUMNS, "downrange_excess_km", "altitude_residual_km")
 
 
 def altitude_floor_km(setup: Setup, reference: Reference, factors) -> np.ndarray:
@@ -107,22 +131,50 @@ def downrange_bound_km(lift_up_km: np.ndarray, lift_down_km: np.ndarray, target_
     return np.where(up < target_km, up - target_km, np.where(down > target_km, down - target_km, 0.0))
 
 
-def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[str, np.ndarray]:
-    """Fly every row of ``factors`` at bank 0 and 180 deg; the bound columns of those draws."""
+def physical_setup(setup: Setup) -> Setup:
+    """The paper's ideal loop around ``setup``'s vehicle: continuous guidance, ideal actuator, no reversals
+    (so no minimum bank).  The physical bound is flown in it."""
+    from dataclasses import replace
+
+    return replace(setup, guidance=replace(setup.guidance, cycle_s=0.0),
+                   actuator=replace(setup.actuator, model="ideal"),
+                   lateral=replace(setup.lateral, reversals=False))
+
+
+def fly_lift_extremes(setup: Setup, reference: Reference, factors) -> dict[str, np.ndarray]:
+    """Every row of ``factors`` flown at constant bank 0 and 180 deg in ``setup``'s loop: downrange and status."""
     from entryguide.simulate import fly_many, terminal_table
 
-    flown = {}
+    cols = {}
     for name, bank in (("lift_up", LIFT_UP_DEG), ("lift_down", LIFT_DOWN_DEG)):
         out, _, _ = fly_many(setup, constant_bank_law().name, factors, reference, bank_deg=bank)
-        flown[name] = terminal_table(setup, out)
-    up, down = flown["lift_up"], flown["lift_down"]
+        t = terminal_table(setup, out)
+        cols[f"{name}_km"], cols[f"{name}_status"] = t["downrange_km"], t["status"]
+    cols["bound_km"] = downrange_bound_km(cols["lift_up_km"], cols["lift_down_km"], setup.targets.downrange_km)
+    return cols
+
+
+def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[str, np.ndarray]:
+    """Fly every row of ``factors`` at bank 0 and 180 deg in the ideal loop and in ``setup``'s; the bound columns.
+
+    When ``setup``'s loop is the ideal one (the paper's) the flights are flown once and both bounds are
+    the same columns.
+    """
+    ideal = physical_setup(setup)
+    physical = fly_lift_extremes(ideal, reference, factors)
+    loop = physical if ideal == setup else fly_lift_extremes(setup, reference, factors)
     return {
         "altitude_floor_km": altitude_floor_km(setup, reference, factors),
-        "downrange_lift_up_km": up["downrange_km"],
-        "lift_up_status": up["status"],
-        "downrange_lift_down_km": down["downrange_km"],
-        "lift_down_status": down["status"],
-        "downrange_bound_km": downrange_bound_km(up["downrange_km"], down["downrange_km"], setup.targets.downrange_km),
+        "downrange_lift_up_km": physical["lift_up_km"],
+        "lift_up_status": physical["lift_up_status"],
+        "downrange_lift_down_km": physical["lift_down_km"],
+        "lift_down_status": physical["lift_down_status"],
+        "downrange_bound_km": physical["bound_km"],
+        "downrange_loop_lift_up_km": loop["lift_up_km"],
+        "loop_lift_up_status": loop["lift_up_status"],
+        "downrange_loop_lift_down_km": loop["lift_down_km"],
+        "loop_lift_down_status": loop["lift_down_status"],
+        "downrange_loop_bound_km": loop["bound_km"],
     }
 
 
@@ -143,11 +195,15 @@ def join_bounds(part, bounds):
         raise ValueError("the bounds part does not hold the runs of the law's part")
     for key in BOUND_COLUMNS:
         part = part.append_column(key, bounds.column(key))
-    excess = pc.subtract(pc.abs(part.column("downrange_error_km")), pc.abs(part.column("downrange_bound_km")))
+    miss = pc.abs(part.column("downrange_error_km"))
+    excess = pc.subtract(miss, pc.abs(part.column("downrange_bound_km")))
+    loop_excess = pc.subtract(miss, pc.abs(part.column("downrange_loop_bound_km")))
     residual = pc.subtract(part.column("altitude_error_km"), part.column("altitude_floor_km"))
-    return part.append_column("downrange_excess_km", excess).append_column("altitude_residual_km", residual)
+    return (part.append_column("downrange_excess_km", excess).append_column("altitude_residual_km", residual)
+            .append_column("downrange_loop_excess_km", loop_excess))
 
 
 def has_bounds(runs: pd.DataFrame) -> bool:
-    """Whether a runs table carries the bounds (campaigns flown before they existed do not)."""
-    return all(c in runs.columns for c in BOUND_COLUMNS + DERIVED_COLUMNS)
+    """Whether a runs table carries the bounds (campaigns flown before they existed do not; those flown before
+    the loop bound carry the physical one only, which is enough)."""
+    return all(c in runs.columns for c in BASIC_BOUND_COLUMNS)

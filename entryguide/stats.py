@@ -17,11 +17,17 @@ BOUND_QUANTITIES = {
     "downrange_excess_km": "Downrange miss beyond the bound (km)",
     "altitude_residual_km": "Altitude error minus the floor (km)",
     "downrange_bound_km": "Downrange bound (km)",
+    "downrange_loop_excess_km": "Downrange miss beyond the loop's bound (km)",
+    "downrange_loop_bound_km": "Downrange bound of the loop (km)",
     "altitude_floor_km": "Altitude floor (km)",
 }
 #: the lateral channel (crossrange at V_f from the entry-to-target great circle; bank reversals)
 LATERAL_QUANTITIES = {"crossrange_km": "Crossrange (km)", "abs_crossrange_km": "Absolute crossrange (km)",
                       "reversals": "Bank reversals"}
+#: the miss as a distance to the target at V_f (entryguide.simulate.target_distances_km: the great-circle range,
+#: positive when short, and the signed distance from the entry-to-target great circle); present in newer runs tables
+TARGET_QUANTITIES = {"range_to_target_km": "Range to the target (km)",
+                     "abs_range_to_target_km": "Absolute range to the target (km)"}
 STATISTICS = {
     "min": "Minimum",
     "max": "Maximum",
@@ -54,7 +60,7 @@ def describe(values: np.ndarray) -> dict[str, float]:
 
 def quantity_values(runs: pd.DataFrame, quantity: str) -> np.ndarray:
     """The values of a summary quantity: a column, or |column| for the ``abs_`` quantities."""
-    if quantity in ABS_QUANTITIES or quantity == "abs_crossrange_km":
+    if quantity in ABS_QUANTITIES or quantity in ("abs_crossrange_km", "abs_range_to_target_km"):
         return np.abs(runs[quantity[len("abs_"):]].to_numpy(dtype=float))
     return runs[quantity].to_numpy(dtype=float)
 
@@ -64,7 +70,8 @@ def summary_quantities(columns) -> list[str]:
     table's columns, carry them)."""
     cols = set(columns)
     return (list(QUANTITIES) + list(ABS_QUANTITIES) + [q for q in BOUND_QUANTITIES if q in cols]
-            + [q for q in LATERAL_QUANTITIES if q.replace("abs_", "") in cols])
+            + [q for q in LATERAL_QUANTITIES if q.replace("abs_", "") in cols]
+            + [q for q in TARGET_QUANTITIES if q.replace("abs_", "") in cols])
 
 
 def summary_columns(columns) -> list[str]:
@@ -172,6 +179,10 @@ def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") 
     )
     if "abs_crossrange_km" in set(summary["quantity"]):
         text += "\n\n## Lateral channel\n\n" + table3_markdown(summary, LATERAL_QUANTITIES)
+    if "abs_range_to_target_km" in set(summary["quantity"]):
+        text += ("\n\n## Distance to the target\n\nGreat-circle range from the position at V_f to the target "
+                 "(`range_to_target_km`, positive when short; the downrange error compares the flown track length "
+                 "instead).\n\n" + table3_markdown(summary, TARGET_QUANTITIES))
     if "downrange_excess_km" in set(summary["quantity"]):
         text += ("\n\n## What bounds the miss\n\nPer draw: the downrange error no bank history can remove "
                  "(`downrange_bound_km`) and the altitude error of an exact drag tracker (`altitude_floor_km`); "

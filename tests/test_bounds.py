@@ -66,9 +66,10 @@ def test_floor_is_where_an_exact_drag_tracker_ends(factors, reference):
     assert abs(tracked["altitude_error_km"] - floor) < 0.015 * abs(shift) + 1e-3
 
 
-def test_no_bank_history_flies_farther_than_lift_up_on_the_worst_draw(reference):
+def test_no_smooth_bank_history_flies_farther_than_lift_up_on_the_worst_draw(reference):
     """On the draw with the largest shortfall: constant banks, linear-in-speed bank profiles (from 180 deg
-    down to lift up too) and both laws all end short of the full-lift-up flight, which sets the bound."""
+    down to lift up too) and both laws all end short of the full-lift-up flight.  (Full lift up is not the
+    exact maximum: one late switch to lift down goes a few metres farther; the next test.)"""
     setup = campaign_setup(Setup(), 0.425)
     cols = fly_bounds(setup, reference, factor_matrix([WORST]))
     lift_up = cols["downrange_lift_up_km"][0]
@@ -111,11 +112,72 @@ def test_join_bounds_pairs_every_law_with_its_draw():
     part = pa.table({"law": ["a", "a"], "run": [4, 5], "downrange_error_km": [-5.0, 3.0],
                      "altitude_error_km": [0.5, -1.0]})
     bounds = {"law": ["_bounds"] * 2, "run": [4, 5], **{k: [np.nan, np.nan] for k in BOUND_COLUMNS}}
-    bounds.update(altitude_floor_km=[0.4, -1.5], downrange_bound_km=[-6.0, 0.0])
+    bounds.update(altitude_floor_km=[0.4, -1.5], downrange_bound_km=[-6.0, 0.0], downrange_loop_bound_km=[-4.5, 2.0])
     joined = join_bounds(part, pa.table(bounds))
     assert joined.column_names == ["law", "run", "downrange_error_km", "altitude_error_km", *BOUND_COLUMNS,
-                                   "downrange_excess_km", "altitude_residual_km"]
+                                   "downrange_excess_km", "altitude_residual_km", "downrange_loop_excess_km"]
     np.testing.assert_allclose(joined.column("downrange_excess_km").to_numpy(), [-1.0, 3.0])  # |e| - |bound|
+    np.testing.assert_allclose(joined.column("downrange_loop_excess_km").to_numpy(), [0.5, 1.0])  # |e| - |loop|
     np.testing.assert_allclose(joined.column("altitude_residual_km").to_numpy(), [0.1, 0.5])  # e - floor
     with pytest.raises(ValueError, match="does not hold the runs"):
         join_bounds(part, pa.table({**bounds, "run": [5, 4]}))
+
+
+def test_one_switch_to_lift_down_goes_at_most_the_stated_margin_beyond_lift_up(reference):
+    """The bang-bang search of scripts/bound_bang_bang.py on the worst draw: bank 0 deg, then 180 deg below
+    v_s, searched over v_s.  The best switch goes farther than full lift up (so lift up is not the exact
+    maximum), by no more than BANG_BANG_GAIN_M, the margin the bounds' docstring states; a switch at
+    high speed (3000 m/s) loses tens of km (the search finds a real optimum, not a numerical artefact)."""
+    import importlib.util
+    from pathlib import Path
+
+    from entryguide.bounds import BANG_BANG_GAIN_M, physical_setup
+    from entryguide.dispersions import run_parameters
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "bound_bang_bang.py"
+    spec = importlib.util.spec_from_file_location("bound_bang_bang", path)
+    bb = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bb)
+    setup = physical_setup(campaign_setup(Setup(), 0.425))
+    row = parameter_vector(setup, "linear-bank", WORST)
+    lift_up = fly_bounds(setup, reference, factor_matrix([WORST]))["downrange_lift_up_km"][0]
+    below_vf = bb.bang_bang_downrange_km(setup, row, np.array([400.0]), 1.0)[0]  # never switches: lift up
+    assert below_vf == pytest.approx(lift_up, abs=1e-9)
+    v_s, best_km = bb.best_switch(setup, row, np.arange(523.0, 3000.0, 20.0), 1.0)
+    gain_m = (best_km - lift_up) * 1e3
+    assert 1.0 < gain_m <= BANG_BANG_GAIN_M and 540.0 < v_s < 600.0  # measured 8.5 m at 562 m/s
+    assert bb.bang_bang_downrange_km(setup, row, np.array([3000.0]), 1.0)[0] < lift_up - 10.0
+
+
+def test_in_the_paper_loop_the_physical_and_the_loop_bound_are_the_same_flights(reference):
+    """The paper's loop is the ideal one: flying the lift extremes in it and in physical_setup gives the
+    same columns bit for bit, and fly_bounds' two bounds are identical."""
+    from entryguide.bounds import fly_lift_extremes, physical_setup
+
+    setup = campaign_setup(Setup(), 0.425)
+    f = factor_matrix([Factors(1.05, 0.8, 0.7, 1.3), WORST, Factors(0.95, 1.2, 1.3, 0.7)])
+    a, b = fly_lift_extremes(setup, reference, f), fly_lift_extremes(physical_setup(setup), reference, f)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    cols = fly_bounds(setup, reference, f)
+    np.testing.assert_array_equal(cols["downrange_bound_km"], cols["downrange_loop_bound_km"])
+    np.testing.assert_array_equal(cols["downrange_lift_up_km"], cols["downrange_loop_lift_up_km"])
+
+
+def test_in_the_flight_loop_the_physical_bound_ignores_the_loop(reference):
+    """configs/flight.toml changes only the loop: its physical bound equals the paper loop's bit for bit,
+    while its loop bound flies the 15 deg minimum bank (shorter lift up, within 2 % of an ideal-loop
+    flight at constant 15 deg, which it is but for the actuator at reversals)."""
+    from pathlib import Path
+
+    from entryguide.config import load_config
+
+    flight = campaign_setup(load_config(Path(__file__).resolve().parents[1] / "configs" / "flight.toml").setup, 0.425)
+    paper = campaign_setup(Setup(), 0.425)
+    f = factor_matrix([WORST, Factors(1.05, 0.8, 0.7, 1.3)])
+    a, b = fly_bounds(flight, reference, f), fly_bounds(paper, reference, f)
+    for key in ("downrange_lift_up_km", "downrange_lift_down_km", "downrange_bound_km"):
+        np.testing.assert_array_equal(a[key], b[key])
+    assert np.all(a["downrange_loop_lift_up_km"] < a["downrange_lift_up_km"] - 1.0)
+    at_15 = [fly_entry(paper, "open-loop", Factors(*row), bank_deg=15.0).terminal["downrange_km"] for row in f]
+    np.testing.assert_allclose(a["downrange_loop_lift_up_km"], at_15, rtol=0.02)
