@@ -5,8 +5,10 @@ configs/flight.toml, or a TOML path) and each law (``--law``, repeatable; defaul
 state-feedback, eso and the paper's two), flies the campaign's draws (Table 2, ``--runs``, ``--seed``)
 and prints: the nominal case's terminal errors; the status counts; signed and absolute statistics of
 the downrange and altitude errors over the ``ok`` runs (km); the downrange miss beyond the per-draw
-bound (``|downrange_error_km| - |downrange_bound_km|``, km; the bound from two open-loop flights of
-the dispersed vehicle at bank 0 and 180 deg from entry, ``entryguide.bounds``); and the kernel cost
+bounds (``|downrange_error_km| - |downrange_bound_km|``, km: the physical bound, two open-loop flights
+of the dispersed vehicle at bank 0 and 180 deg from entry in the paper's ideal loop; and the same
+against the loop bound ``downrange_loop_bound_km``, those flights in the config's loop;
+``entryguide.bounds``); and the kernel cost
 in ms/run (in-process, one core, process time, best of ``--repeat``) with its ratio to the first law.
 With ``--eso-radius`` it also prints the linear analysis behind the ESO's default bandwidths: the
 spectral radius of the linearised loop (double integrator, ESO, PD on the estimates) over one 1 s
@@ -14,8 +16,11 @@ guidance cycle with the measurements held, for w_o = m w_c.
 
 What each part of configs/flight.toml costs is ``scripts/realism_breakdown.py``.
 
+``--overlay FILE`` adds a TOML file's sections to every config (e.g. ``[apollo] lod_source = "sensed"``;
+the merged file is written to a temporary folder).
+
 Usage:  python scripts/law_figures.py [--law apollo --law fnpeg] [--config default flight] [--runs 1000]
-        [--seed 20190425] [--repeat 3] [--eso-radius]
+        [--seed 20190425] [--repeat 3] [--eso-radius] [--overlay FILE]
 """
 from __future__ import annotations
 
@@ -71,10 +76,12 @@ def figures(label: str, path, laws: list[str], runs: int, seed: int, repeat: int
     setup, reference, _, inputs = campaign_inputs(config)
     print(f"\n=== {label} ({path or 'built-in defaults = configs/paper.toml'}): {runs} runs, seed {seed}; guidance "
           f"cycle {setup.guidance.cycle_s} s, actuator {setup.actuator.model}, reversals {setup.lateral.reversals}")
-    cols = fly_bounds(setup, reference, inputs)  # the campaigns' own per-draw bound
+    cols = fly_bounds(setup, reference, inputs)  # the campaigns' per-draw bounds
     bound = np.asarray(cols["downrange_bound_km"])
-    print(f"downrange bound: {int((bound < 0).sum())} draws short of the target with full lift up, "
-          f"{int((bound > 0).sum())} beyond it with full lift down, {int((bound == 0).sum())} reachable")
+    loop_bound = np.asarray(cols["downrange_loop_bound_km"])
+    for name, b in (("physical downrange bound", bound), ("loop downrange bound", loop_bound)):
+        print(f"{name}: {int((b < 0).sum())} draws short of the target with full lift up, "
+              f"{int((b > 0).sum())} beyond it with full lift down, {int((b == 0).sum())} reachable")
     cost = {}
     for law in laws:
         nominal = fly_entry(config.setup, law).terminal  # single-case set-up (observer eps of [observer])
@@ -90,9 +97,11 @@ def figures(label: str, path, laws: list[str], runs: int, seed: int, repeat: int
         for q in ("downrange_error_km", "altitude_error_km"):
             print(_row(q, t[q][ok]))
             print(_row(f"abs {q}", np.abs(t[q][ok])))
-        excess = np.abs(t["downrange_error_km"][ok]) - np.abs(bound[ok])
-        print(_row("excess over the bound", excess))
-        print(f"  excess > 0.1 km: {int((excess > 0.1).sum())} runs, > 1 km: {int((excess > 1.0).sum())}")
+        for name, b in (("the bound", bound), ("the loop bound", loop_bound)):
+            excess = np.abs(t["downrange_error_km"][ok]) - np.abs(b[ok])
+            print(_row(f"excess over {name}", excess))
+            print(f"  excess over {name} > 0.1 km: {int((excess > 0.1).sum())} runs, > 1 km: "
+                  f"{int((excess > 1.0).sum())}")
 
 
 def main() -> None:
@@ -103,6 +112,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=20190425)
     ap.add_argument("--repeat", type=int, default=3, help="timing passes (the minimum is reported)")
     ap.add_argument("--eso-radius", action="store_true", help="print the ESO's sampled-loop spectral radii")
+    ap.add_argument("--overlay", default=None, help="a TOML file whose sections are added to every config")
     args = ap.parse_args()
     laws = args.law or [*law_registry.DEFAULT_LAWS, "apollo", "fnpeg", "state-feedback", "eso"]
     if args.eso_radius:
@@ -114,7 +124,21 @@ def main() -> None:
         radii = ", ".join(f"{m:g} w_c: {sampled_spectral_radius(m * wc, wc, 1.0):.3f}" for m in (2, 3, 4, 5, 6, 8, 10))
         print(f"linearised loop, 1 s cycle with measurements held, spectral radius for w_o = {radii}")
     for name in args.config:
-        figures(name, CONFIGS.get(name, name), laws, args.runs, args.seed, args.repeat)
+        path = CONFIGS.get(name, name)
+        if args.overlay:
+            path = with_overlay(path, Path(args.overlay))
+        figures(name, path, laws, args.runs, args.seed, args.repeat)
+
+
+def with_overlay(path, overlay: Path) -> Path:
+    """A temporary TOML file: the config at ``path`` (None: the built-in defaults) followed by ``overlay``'s text."""
+    import tempfile
+
+    text = (Path(path).read_text() + "\n" if path else "") + overlay.read_text()
+    merged = Path(tempfile.mkdtemp(prefix="law_figures_")) / f"{Path(path).stem if path else 'default'}+{overlay.stem}.toml"
+    merged.write_text(text)
+    print(f"(config {path or 'built-in defaults'} with {overlay}: {merged})")
+    return merged
 
 
 if __name__ == "__main__":
