@@ -161,7 +161,8 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
                         "C_D and mass factors). *Downrange bound*: the same dispersed vehicle flown at constant bank 0 "
                         "(full lift up) and 180 deg (full lift down) from entry brackets the downrange it can reach at "
                         "V_f; a target outside the bracket leaves a shortfall (or overshoot) that no bank history "
-                        "removes. Two open-loop flights per draw, flown once and shared by every law."))
+                        "removes. Two open-loop flights per draw in the paper's ideal loop (bank exactly 0 and 180 deg; "
+                        "full lift up is the range maximum within 12 m), flown once and shared by every law."))
     b.append(Block("p", f"On these {fx['n_draws']} draws the floor alone has a standard deviation of "
                         f"{fx['floor_std_km']:.2f} km (from {fx['floor_min_km']:+.2f} to {fx['floor_max_km']:+.2f} km). "
                         + (f"{fx['n_unreachable']} draw{'' if fx['n_unreachable'] == 1 else 's'} "
@@ -180,6 +181,7 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
                      fmt(lf["residual_std_km"], 3), fmt(lf["excess_median_km"], 2), fmt(lf["excess_p90_km"], 2),
                      fmt(lf["excess_p99_km"], 2), f"{fx['unreachable_share'] * 100:.1f} %"])
     b.append(Block("table", rows=rows))
+    b.extend(loop_bound_blocks(runs, laws))
     text = []
     for law in laws:
         lf = fx["laws"][law]
@@ -192,6 +194,28 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
         if name in ("fig9_bounds.png", "fig10_excess.png"):
             b.append(Block("figure", caption, path=name))
     return b
+
+
+def loop_bound_blocks(runs: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """When the campaign's loop is not the ideal one: its own bound (the lift extremes flown through its clamp,
+    actuator and reversals) and each law's miss beyond it; nothing when both bounds are the same."""
+    if "downrange_loop_bound_km" not in runs.columns:
+        return []
+    draws = runs.drop_duplicates("run")
+    loop, physical = draws["downrange_loop_bound_km"].to_numpy(), draws["downrange_bound_km"].to_numpy()
+    if np.array_equal(loop, physical):
+        return []
+    parts = []
+    for law in laws:
+        ok = runs[(runs["law"] == law) & (runs["status"] == "ok")]
+        ex = ok["downrange_loop_excess_km"].to_numpy()
+        parts.append(f"`{law}` median {fmt(float(np.median(ex)) if len(ex) else math.nan, 2)}, p99 "
+                     f"{fmt(float(np.percentile(ex, 99)) if len(ex) else math.nan, 2)} km")
+    return [Block("p", f"The same two flights in this campaign's loop (its guidance cycle, actuator, reversals and "
+                       f"minimum-bank clamp) give the loop bound (`downrange_loop_bound_km`): {int(np.sum(loop != 0.0))} "
+                       f"draws cannot reach the target through this loop, against {int(np.sum(physical != 0.0))} "
+                       "physically. The miss beyond the loop bound (what a better law in this loop could have "
+                       "removed): " + "; ".join(parts) + ".")]
 
 
 def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
