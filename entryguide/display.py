@@ -37,6 +37,8 @@ def check_out_folder(out) -> None:
 def matches(flight, stored: dict) -> bool:
     """True when every terminal value of ``flight`` equals the stored one exactly (nan equals nan)."""
     for key in SINGLE_JSON_KEYS:
+        if key not in stored:  # a column a campaign flown by an older version does not have
+            continue
         a, b = flight.terminal[key], stored[key]
         if isinstance(a, float) and math.isnan(a) and isinstance(b, float) and math.isnan(b):
             continue
