@@ -207,8 +207,10 @@ def markdown(table: pd.DataFrame) -> str:
                              "interval clear of the next one's.")
             if sub["first_order_moved"].any() or sub["total_moved"].any():
                 lines.append("Indices that moved by more than their half-width between N/2 and N have not "
-                             "converged; the first-order indices sum to "
-                             f"{fmt(sub['first_order'].sum(), 2)}, the totals to {fmt(sub['total'].sum(), 2)}.")
+                             "converged.")
+            lines.append(f"The first-order indices sum to {fmt(sub['first_order'].sum(), 2)}, the totals to "
+                         f"{fmt(sub['total'].sum(), 2)} (both 1 for an additive response; totals far above 1 with "
+                         "first orders near 0: interactions, or a response too rough for this N).")
         else:
             sub = sub.sort_values("correlation_ratio", ascending=False)
             lines.append(f"**{law}, {output} error** (standardised regression coefficients, linear R^2 "
