@@ -6,10 +6,9 @@ default campaign's laws, apollo and fnpeg), flies the campaign's draws (Table 2,
 ``--seed``) twice: as drawn, and with the mass factor times (1 + ``--step``) (0.1 % by default),
 everything else equal.  Prints, over the draws where both flights reach V_f, the median, 90th
 percentile and maximum of |change| of the downrange error, the range to the target and the altitude
-error (m), beside
-the change the linear fit would give (|slope of the least-squares line of the quantity on the mass
-factor over the draws| x step x mean mass factor, m): a maximum far above it marks a response that
-jumps between neighbouring inputs.
+error (m), beside the change the linear fit would give (|slope of the least-squares line of the
+quantity on the mass factor over the draws| x step x mean mass factor, m): a maximum far above it
+marks a response that jumps between neighbouring inputs.
 
 Usage:  python scripts/response_roughness.py [--law hgogl --law apollo] [--config default flight]
         [--runs 1000] [--seed 20190425] [--step 0.001]
