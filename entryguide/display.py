@@ -9,8 +9,8 @@ from pathlib import Path
 SINGLE_JSON_KEYS = (
     "status", "t_final_s", "h_final_km", "v_final_kms", "downrange_km", "downrange_error_km", "altitude_error_km",
     "crossrange_km", "lon_deg", "lat_deg", "gamma_final_deg", "saturation_time_s", "max_abs_drag_error_ms2",
-    "t_activation_s", "peak_decel_g", "t_peak_decel_s", "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2",
-    "heat_load_jcm2",
+    "t_activation_s", "range_to_target_km", "crossrange_to_target_km", "peak_decel_g", "t_peak_decel_s",
+    "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2", "heat_load_jcm2",
 )
 
 
@@ -38,6 +38,8 @@ def check_out_folder(out) -> None:
 def matches(flight, stored: dict) -> bool:
     """True when every terminal value of ``flight`` equals the stored one exactly (nan equals nan)."""
     for key in SINGLE_JSON_KEYS:
+        if key not in stored:  # a column a campaign flown by an older version does not have
+            continue
         a, b = flight.terminal[key], stored[key]
         if isinstance(a, float) and math.isnan(a) and isinstance(b, float) and math.isnan(b):
             continue

@@ -17,11 +17,17 @@ BOUND_QUANTITIES = {
     "downrange_excess_km": "Downrange miss beyond the bound (km)",
     "altitude_residual_km": "Altitude error minus the floor (km)",
     "downrange_bound_km": "Downrange bound (km)",
+    "downrange_loop_excess_km": "Downrange miss beyond the loop's bound (km)",
+    "downrange_loop_bound_km": "Downrange bound of the loop (km)",
     "altitude_floor_km": "Altitude floor (km)",
 }
 #: the lateral channel (crossrange at V_f from the entry-to-target great circle; bank reversals)
 LATERAL_QUANTITIES = {"crossrange_km": "Crossrange (km)", "abs_crossrange_km": "Absolute crossrange (km)",
                       "reversals": "Bank reversals"}
+#: the miss as a distance to the target at V_f (entryguide.simulate.target_distances_km: the great-circle range,
+#: positive when short, and the signed distance from the entry-to-target great circle); present in newer runs tables
+TARGET_QUANTITIES = {"range_to_target_km": "Range to the target (km)",
+                     "abs_range_to_target_km": "Absolute range to the target (km)"}
 #: loads and heating over the flight (entryguide.simulate.terminal_table): what structures and thermal protection see
 LOAD_QUANTITIES = {"peak_decel_g": "Peak deceleration (Earth g)", "peak_dynamic_pressure_kpa": "Peak dynamic pressure (kPa)",
                    "peak_heat_rate_wcm2": "Peak heat rate (W/cm^2)", "heat_load_jcm2": "Heat load (J/cm^2)"}
@@ -95,7 +101,7 @@ def tails(values: np.ndarray) -> dict[str, float]:
 
 def quantity_values(runs: pd.DataFrame, quantity: str) -> np.ndarray:
     """The values of a summary quantity: a column, or |column| for the ``abs_`` quantities."""
-    if quantity in ABS_QUANTITIES or quantity == "abs_crossrange_km":
+    if quantity in ABS_QUANTITIES or quantity in ("abs_crossrange_km", "abs_range_to_target_km"):
         return np.abs(runs[quantity[len("abs_"):]].to_numpy(dtype=float))
     return runs[quantity].to_numpy(dtype=float)
 
@@ -106,6 +112,7 @@ def summary_quantities(columns) -> list[str]:
     cols = set(columns)
     return (list(QUANTITIES) + list(ABS_QUANTITIES) + [q for q in BOUND_QUANTITIES if q in cols]
             + [q for q in LATERAL_QUANTITIES if q.replace("abs_", "") in cols]
+            + [q for q in TARGET_QUANTITIES if q.replace("abs_", "") in cols]
             + [q for q in LOAD_QUANTITIES if q in cols])
 
 
@@ -236,6 +243,10 @@ def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") 
     text += "\n\n## Tails\n\n" + tails_markdown(summary)
     if "abs_crossrange_km" in set(summary["quantity"]):
         text += "\n\n## Lateral channel\n\n" + table3_markdown(summary, LATERAL_QUANTITIES)
+    if "abs_range_to_target_km" in set(summary["quantity"]):
+        text += ("\n\n## Distance to the target\n\nGreat-circle range from the position at V_f to the target "
+                 "(`range_to_target_km`, positive when short; the downrange error compares the flown track length "
+                 "instead).\n\n" + table3_markdown(summary, TARGET_QUANTITIES))
     if "peak_decel_g" in set(summary["quantity"]):
         text += ("\n\n## Loads and heating\n\nPeak sensed deceleration, dynamic pressure and stagnation-point "
                  "convective heat rate (Sutton-Graves) over the flight, and the heat load.\n\n"
