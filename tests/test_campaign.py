@@ -152,7 +152,9 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
                                         "abs_altitude_error_km", "downrange_excess_km", "altitude_residual_km",
                                         "downrange_bound_km", "altitude_floor_km", "crossrange_km",
                                         "abs_crossrange_km", "reversals", "downrange_loop_excess_km",
-                                        "downrange_loop_bound_km", "range_to_target_km", "abs_range_to_target_km"}
+                                        "downrange_loop_bound_km", "range_to_target_km", "abs_range_to_target_km",
+                                        "peak_decel_g", "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2",
+                                        "heat_load_jcm2"}
     for _, row in summary.iterrows():
         ok = runs[(runs["law"] == row["law"]) & (runs["status"] == "ok")]
         q = row["quantity"]
