@@ -223,6 +223,12 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
         raise ConfigError("safeguards.nussbaum_x_max", f"must be in (0, 1) or inf (paper-literal), got "
                           f"{sg.nussbaum_x_max:g}: N(X) = exp(X^2) cos(pi X/2) is <= 0 from |X| = 1 on, which "
                           "reverses the control direction", where("safeguards", "nussbaum_x_max"))
+    box = setup.targets.deploy
+    if box.mach_min >= box.mach_max or box.dynamic_pressure_min_pa >= box.dynamic_pressure_max_pa:
+        raise ConfigError("targets.deploy", f"the box must have mach_min < mach_max and dynamic_pressure_min_pa < "
+                          f"dynamic_pressure_max_pa, got Mach [{box.mach_min:g}, {box.mach_max:g}], "
+                          f"[{box.dynamic_pressure_min_pa:g}, {box.dynamic_pressure_max_pa:g}] Pa",
+                          where("targets.deploy"))
     steps = setup.targets.time_limit_s / dt
     if steps > MAX_STEPS:
         raise ConfigError("numerics.step_s", f"targets.time_limit_s / step_s = {steps:.3g} steps; at most {MAX_STEPS:.0e} "
@@ -289,7 +295,16 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None) -> C
         if section in SECTION_SWITCHES and section in data:
             key, on = SECTION_SWITCHES[section]
             values.setdefault(key, on)  # a section given in the file switches its model on
-        parts[section] = build_dataclass(cls, values, section, start, loc)
+        nested = {}
+        for key, sub in list(values.items()):  # a table inside the section, e.g. [targets.deploy]
+            f = next((x for x in dataclasses.fields(cls) if x.name == key), None)
+            if f is not None and dataclasses.is_dataclass(getattr(start, key)):
+                if not isinstance(sub, dict):
+                    raise ConfigError(f"{section}.{key}", f"must be a table ([{section}.{key}]), got {excerpt(sub)}",
+                                      loc.where(f"{section}.{key}"))
+                nested[key] = build_dataclass(type(getattr(start, key)), values.pop(key), f"{section}.{key}",
+                                              getattr(start, key), loc)
+        parts[section] = dataclasses.replace(build_dataclass(cls, values, section, start, loc), **nested)
     law_parts = {}
     for section, cls in LAW_SECTIONS.items():
         values = data.get(section, {})

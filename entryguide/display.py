@@ -10,7 +10,8 @@ SINGLE_JSON_KEYS = (
     "status", "t_final_s", "h_final_km", "v_final_kms", "downrange_km", "downrange_error_km", "altitude_error_km",
     "crossrange_km", "lon_deg", "lat_deg", "gamma_final_deg", "saturation_time_s", "max_abs_drag_error_ms2",
     "t_activation_s", "range_to_target_km", "crossrange_to_target_km", "peak_decel_g", "t_peak_decel_s",
-    "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2", "heat_load_jcm2",
+    "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2", "heat_load_jcm2", "mach_final", "dynamic_pressure_final_pa",
+    "in_deploy_box",
 )
 
 
@@ -88,6 +89,11 @@ def single_report(flight, stored: dict | None = None, written: list | None = Non
         f"peak dyn. pressure   {t['peak_dynamic_pressure_kpa']:.3f} kPa",
         f"peak heat rate       {t['peak_heat_rate_wcm2']:.2f} W/cm^2   (heat load {t['heat_load_jcm2']:.0f} J/cm^2; "
         f"stagnation point, Sutton-Graves, nose radius {setup.vehicle.nose_radius_m:g} m)",
+        f"at the end           Mach {t['mach_final']:.3f}, dynamic pressure {t['dynamic_pressure_final_pa']:.1f} Pa: "
+        + ("inside" if t["in_deploy_box"] else "outside") + " the deploy box (Mach "
+        f"{setup.targets.deploy.mach_min:g}-{setup.targets.deploy.mach_max:g}, "
+        f"{setup.targets.deploy.dynamic_pressure_min_pa:g}-{setup.targets.deploy.dynamic_pressure_max_pa:g} Pa, "
+        f"h >= {setup.targets.deploy.altitude_min_km:g} km)",
     ]
     if stored is not None:
         if matches(flight, stored):

@@ -34,6 +34,11 @@ class Planet:
     scale_height_m: float = spec(9354.5, 100.0, 1e6, "m", doc="density scale height hs")
     rotation_rad_s: float = spec(0.0, 0.0, 1e-2, "rad/s", doc="rotation rate Omega (0: non-rotating, the paper; "
                                  "Mars 7.0882e-5, sidereal day 88,642.7 s, NASA Mars Fact Sheet)")
+    gas_constant_jkgk: float = spec(191.8, 1.0, 1e5, "J/(kg K)", doc="specific gas constant of the atmosphere (Mars: "
+                                    "8314.46 / 43.34 g/mol, NASA Mars Fact Sheet), for the speed of sound")
+    specific_heat_ratio: float = spec(1.29, 1.0, 2.0, "-", lo_open=True,
+                                      doc="ratio of specific heats for the speed of sound (1.29: CO2 near room "
+                                          "temperature, a common choice in Mars EDL studies; about 1.33 at 220 K)")
     heating_constant: float = spec(1.9027e-4, 0.0, 1.0, "kg^0.5/m", lo_open=True,
                                    doc="Sutton-Graves constant k of q = k sqrt(rho / r_n) V^3: 1.9027e-4 for Mars' CO2 "
                                        "atmosphere (Earth 1.7415e-4; Sutton & Graves, NASA TR R-376, 1971)")
@@ -63,8 +68,24 @@ class EntryState:
 
 
 @dataclass(frozen=True)
+class DeployBox:
+    """The parachute deploy box at V_f ([targets.deploy]): Mach, dynamic pressure and altitude a run must end in.
+
+    Defaults: MSL's supersonic-parachute deploy constraints, Mach 1.1 to 2.2 and 250 to 850 Pa (Way et al.,
+    "Mars Science Laboratory: Entry, Descent, and Landing System Performance", IEEE Aerospace Conference 2007);
+    the minimum altitude, 5 km, is this project's choice (time for the descent that follows), not MSL's.
+    """
+
+    mach_min: float = spec(1.1, 0.0, 100.0, "-", doc="lowest Mach at V_f")
+    mach_max: float = spec(2.2, 0.0, 100.0, "-", lo_open=True, doc="highest Mach at V_f")
+    dynamic_pressure_min_pa: float = spec(250.0, 0.0, 1e6, "Pa", doc="lowest dynamic pressure at V_f")
+    dynamic_pressure_max_pa: float = spec(850.0, 0.0, 1e6, "Pa", lo_open=True, doc="highest dynamic pressure at V_f")
+    altitude_min_km: float = spec(5.0, -10.0, 1000.0, "km", doc="lowest altitude at V_f")
+
+
+@dataclass(frozen=True)
 class Targets:
-    """Terminal conditions (paper Table 1) and the other terminations."""
+    """Terminal conditions (paper Table 1), the other terminations and the parachute deploy box."""
 
     speed_final_ms: float = spec(503.0, 1.0, 20000.0, "m/s", doc="termination speed V_f")
     altitude_final_km: float = spec(10.0, -10.0, 1000.0, "km", doc="target altitude h_f")
@@ -73,6 +94,7 @@ class Targets:
     latitude_deg: float = spec(0.0, -80.0, 80.0, "deg", doc="target latitude (lateral logic, crossrange)")
     skip_out_altitude_km: float = spec(126.1, 0.0, 2000.0, "km", lo_open=True, doc="skip-out above this altitude")
     time_limit_s: float = spec(1500.0, 1.0, 1e5, "s", doc="time limit")
+    deploy: DeployBox = field(default_factory=DeployBox)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ import pandas as pd
 from entryguide import laws as law_registry
 from entryguide.core import layout as ly
 from entryguide.core.loop import fly, fly_batch
+from entryguide.deploy import in_box, speed_of_sound_ms
 from entryguide.model import Factors, Setup, cos_bank_max, initial_state, parameter_vector
 from entryguide.reference import Reference, build_reference
 
@@ -123,6 +124,9 @@ def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dic
     Loads over the flight (at the RK4 step ends): ``peak_decel_g`` (sqrt(D^2 + L^2) in Earth g,
     9.80665 m/s^2) and its time, ``peak_dynamic_pressure_kpa``, ``peak_heat_rate_wcm2`` (Sutton-Graves
     stagnation-point convective heating, W/cm^2) and its integral ``heat_load_jcm2`` (J/cm^2).
+    At the end: ``mach_final`` (V over the speed of sound of :mod:`entryguide.deploy`'s Mars temperature
+    profile), ``dynamic_pressure_final_pa`` and ``in_deploy_box`` (a run ending ok inside
+    ``[targets.deploy]``).
     """
     out = np.atleast_2d(out)
     y = out[:, ly.O_Y0:ly.O_Y0 + ly.N_STATE]
@@ -134,6 +138,9 @@ def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dic
     crossrange_km = r0_km * np.arcsin(np.clip(r_hat @ track_normal(setup), -1.0, 1.0))
     to_target_km, cross_target_km = target_distances_km(setup, lon, lat)
     status = out[:, ly.O_STATUS].astype(int)
+    pl = setup.planet
+    mach = y[:, ly.Y_V] / speed_of_sound_ms(y[:, ly.Y_R] - r0_km * 1e3, pl.gas_constant_jkgk, pl.specific_heat_ratio)
+    q_final = out[:, ly.O_FINAL_DYN_PRESSURE]
     monitor = law_registry.get(law).monitor if law else None
     extra = {monitor: out[:, ly.O_MAX_ABS_MONITOR]} if monitor else {}
     return {
@@ -161,6 +168,9 @@ def terminal_table(setup: Setup, out: np.ndarray, law: str | None = None) -> dic
         "peak_dynamic_pressure_kpa": out[:, ly.O_PEAK_DYN_PRESSURE] / 1e3,
         "peak_heat_rate_wcm2": out[:, ly.O_PEAK_HEAT_RATE] / 1e4,
         "heat_load_jcm2": out[:, ly.O_HEAT_LOAD] / 1e4,
+        "mach_final": mach,
+        "dynamic_pressure_final_pa": q_final,
+        "in_deploy_box": in_box(setup.targets.deploy, mach, q_final, h_km, status == ly.STATUS_OK),
         **extra,
     }
 

@@ -31,6 +31,8 @@ TARGET_QUANTITIES = {"range_to_target_km": "Range to the target (km)",
 #: loads and heating over the flight (entryguide.simulate.terminal_table): what structures and thermal protection see
 LOAD_QUANTITIES = {"peak_decel_g": "Peak deceleration (Earth g)", "peak_dynamic_pressure_kpa": "Peak dynamic pressure (kPa)",
                    "peak_heat_rate_wcm2": "Peak heat rate (W/cm^2)", "heat_load_jcm2": "Heat load (J/cm^2)"}
+#: the state at the end against the parachute deploy box (entryguide.deploy)
+DEPLOY_QUANTITIES = {"mach_final": "Mach at V_f", "dynamic_pressure_final_pa": "Dynamic pressure at V_f (Pa)"}
 STATISTICS = {
     "min": "Minimum",
     "max": "Maximum",
@@ -113,18 +115,20 @@ def summary_quantities(columns) -> list[str]:
     return (list(QUANTITIES) + list(ABS_QUANTITIES) + [q for q in BOUND_QUANTITIES if q in cols]
             + [q for q in LATERAL_QUANTITIES if q.replace("abs_", "") in cols]
             + [q for q in TARGET_QUANTITIES if q.replace("abs_", "") in cols]
-            + [q for q in LOAD_QUANTITIES if q in cols])
+            + [q for q in LOAD_QUANTITIES if q in cols] + [q for q in DEPLOY_QUANTITIES if q in cols])
 
 
 def summary_columns(columns) -> list[str]:
     """The columns of a runs table (with ``columns``) that its summary reads."""
-    needed = {q.replace("abs_", "") for q in summary_quantities(columns)} | {"downrange_bound_km"}
+    needed = {q.replace("abs_", "") for q in summary_quantities(columns)} | {"downrange_bound_km", "in_deploy_box"}
     return ["law", "status"] + [c for c in columns if c in needed]
 
 
 def summary_table(runs: pd.DataFrame, laws: list[str] | None = None) -> pd.DataFrame:
     """One row per (law, quantity): statistics over the runs with status ``ok``, and status counts.
 
+    ``in_deploy_box_share`` is the share of the law's runs (all of them: a run that does not end ok is
+    outside) that end inside the deploy box ``[targets.deploy]``, nan without the column.
     ``unreachable_share`` is the share of the law's runs whose draw cannot reach the target
     downrange with any bank history (nonzero ``downrange_bound_km``), nan without bounds.
     """
@@ -139,6 +143,8 @@ def summary_of_batches(batches, laws: list[str], columns: list[str]) -> pd.DataF
     with_bounds = "downrange_bound_km" in columns
     n = {law: 0 for law in laws}
     n_unreachable = {law: 0 for law in laws}
+    with_box = "in_deploy_box" in columns
+    n_in_box = {law: 0 for law in laws}
     counts = {law: dict.fromkeys(CAMPAIGN_STATUSES, 0) for law in laws}
     values: dict = {(law, q): [] for law in laws for q in quantities}
     for batch in batches:
@@ -149,16 +155,20 @@ def summary_of_batches(batches, laws: list[str], columns: list[str]) -> pd.DataF
                 counts[law][status] += int((sub["status"] == status).sum())
             if with_bounds:
                 n_unreachable[law] += int((sub["downrange_bound_km"].to_numpy() != 0.0).sum())
+            if with_box:
+                n_in_box[law] += int(sub["in_deploy_box"].to_numpy(dtype=bool).sum())
             ok = sub[sub["status"] == "ok"]
             for q in quantities:
                 values[(law, q)].append(quantity_values(ok, q))
     rows = []
     for law in laws:
         unreachable = n_unreachable[law] / n[law] if with_bounds and n[law] else float("nan")
+        in_box = n_in_box[law] / n[law] if with_box and n[law] else float("nan")
         for q in quantities:
             v = np.concatenate(values[(law, q)]) if values[(law, q)] else np.zeros(0)
             rows.append({"law": law, "quantity": q, "n_runs": n[law], **describe(v), **tails(v),
-                         **{f"n_{s}": counts[law][s] for s in CAMPAIGN_STATUSES}, "unreachable_share": unreachable})
+                         **{f"n_{s}": counts[law][s] for s in CAMPAIGN_STATUSES}, "unreachable_share": unreachable,
+                         "in_deploy_box_share": in_box})
     return pd.DataFrame(rows)
 
 
@@ -202,6 +212,19 @@ def tails_markdown(summary: pd.DataFrame, quantities=ABS_QUANTITIES) -> str:
             lines.append(f"| {law_heading(law)} | {label} | " + " | ".join(cells) + " |")
     return ("Order-statistic intervals (distribution-free): an end *above the sample* means the runs do not pin the "
             "percentile on that side; 1000 runs leave the 99.865th percentile's upper end open.\n\n" + "\n".join(lines))
+
+
+def deploy_markdown(summary: pd.DataFrame) -> str:
+    """Markdown: per law, the share of runs inside the deploy box and the Mach and dynamic pressure at V_f."""
+    laws = list(dict.fromkeys(summary["law"]))
+    lines = ["| Law | inside the box | Mach: 1st percentile | median | 99th percentile | dynamic pressure (Pa): 1st "
+             "percentile | median | 99th percentile |", "|---|" + "---:|" * 7]
+    for law in laws:
+        m, q = _row(summary, law, "mach_final"), _row(summary, law, "dynamic_pressure_final_pa")
+        lines.append(f"| {law_heading(law)} | {m['in_deploy_box_share'] * 100:.1f} % | {fmt(m['p01'], 3)} | "
+                     f"{fmt(m['median'], 3)} | {fmt(m['p99'], 3)} | {fmt(q['p01'], 1)} | {fmt(q['median'], 1)} | "
+                     f"{fmt(q['p99'], 1)} |")
+    return "\n".join(lines)
 
 
 def status_markdown(summary: pd.DataFrame) -> str:
@@ -251,6 +274,10 @@ def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") 
         text += ("\n\n## Loads and heating\n\nPeak sensed deceleration, dynamic pressure and stagnation-point "
                  "convective heat rate (Sutton-Graves) over the flight, and the heat load.\n\n"
                  + table3_markdown(summary, LOAD_QUANTITIES) + "\n\n" + tails_markdown(summary, LOAD_QUANTITIES))
+    if "mach_final" in set(summary["quantity"]):
+        text += ("\n\n## Parachute deploy box\n\nThe state at the end against `[targets.deploy]` "
+                 "(entryguide.deploy); the share counts every run, a run that does not end ok being outside.\n\n"
+                 + deploy_markdown(summary))
     if "downrange_excess_km" in set(summary["quantity"]):
         text += ("\n\n## What bounds the miss\n\nPer draw: the downrange error no bank history can remove "
                  "(`downrange_bound_km`) and the altitude error of an exact drag tracker (`altitude_floor_km`); "

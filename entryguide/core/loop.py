@@ -440,6 +440,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, k1, aux)
     _sides(aux, sides)
     peak_decel, peak_q, peak_heat = aero_loads(y[ly.Y_R], y[ly.Y_V], prm)
+    dyn_pressure = peak_q
     t_peak_decel = t
     heat_rate = peak_heat
     heat_load = 0.0
@@ -600,6 +601,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     out[ly.O_PEAK_DYN_PRESSURE] = peak_q
     out[ly.O_PEAK_HEAT_RATE] = peak_heat
     out[ly.O_HEAT_LOAD] = heat_load
+    out[ly.O_FINAL_DYN_PRESSURE] = dyn_pressure
     for i in range(n):
         out[ly.O_Y0 + i] = y[i]
     return n_rec

@@ -14,6 +14,7 @@ from entryguide.report.sections import (
     bounds_blocks,
     config_toml,
     dispersion_rows,
+    deploy_blocks,
     lateral_blocks,
     loads_blocks,
     law_parameters_text,
@@ -123,6 +124,7 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
     b.extend(sensitivity_blocks(config, runs, laws))
     b.extend(lateral_blocks(summary, laws, setup))
     b.extend(loads_blocks(summary, laws, setup))
+    b.extend(deploy_blocks(summary, runs, laws, setup, figs))
     b.extend(realism_blocks(folder, plan, runs, laws))
     b.extend(bounds_blocks(runs, laws, figs, requested=config.montecarlo.bounds))
     ctx = ReportContext(folder, plan, runs, summary, nominal_terminal, figs)
@@ -131,7 +133,7 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
 
     b.append(Block("h2", "Figures"))
     for name, caption in figs:
-        if name not in ("fig9_bounds.png", "fig10_excess.png"):  # shown in "What bounds the miss"
+        if name not in ("fig9_bounds.png", "fig10_excess.png", "fig11_deploy_box.png"):  # shown in their sections
             b.append(Block("figure", caption, path=name))
 
     write_text(to_markdown(b), folder / "report.md")

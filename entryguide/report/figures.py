@@ -206,4 +206,19 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
         save(fig, "fig10_excess.png", "Downrange miss beyond the per-draw bound, per law (box: quartiles, whiskers: 1st "
              "and 99th percentiles; symmetric-log scale, linear within 0.1 km): what a better bank history could "
              "still have removed")
+    if "mach_final" in runs.columns:
+        box = setup.targets.deploy
+        fig, ax = plt.subplots(figsize=(7.5, 4.6))
+        ax.add_patch(plt.Rectangle((box.mach_min, box.dynamic_pressure_min_pa), box.mach_max - box.mach_min,
+                                   box.dynamic_pressure_max_pa - box.dynamic_pressure_min_pa, fill=False, lw=1.5,
+                                   ls="--", color="black", label="deploy box"))
+        for i, law in enumerate(laws):
+            sub = scatter[scatter["law"] == law]
+            ax.scatter(sub["mach_final"], sub["dynamic_pressure_final_pa"], s=5, alpha=0.5, color=_color(law, i),
+                       label=_label(law))
+        ax.set_xlabel("Mach at V_f (-)")
+        ax.set_ylabel("dynamic pressure at V_f (Pa)")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), markerscale=3)
+        save(fig, "fig11_deploy_box.png", "The state at V_f of every run with status ok in Mach and dynamic pressure, "
+             "and the deploy box (dashed; its altitude floor is not drawn)" + cut)
     return figs

@@ -358,3 +358,30 @@ def loads_blocks(summary: pd.DataFrame, laws: list[str], setup: Setup) -> list[B
                          fmt(r["max"], 3)])
     b.append(Block("table", rows=rows))
     return b
+
+
+def deploy_blocks(summary: pd.DataFrame, runs: pd.DataFrame, laws: list[str], setup: Setup, figs: list) -> list[Block]:
+    """The parachute deploy box: the share of each law's runs ending inside it, Mach and dynamic pressure at V_f."""
+    if "mach_final" not in set(summary["quantity"]):
+        return []
+    box = setup.targets.deploy
+    pl = setup.planet
+    b = [Block("h2", "Parachute deploy box")]
+    b.append(Block("p", f"The state at the end of every run against the deploy box `[targets.deploy]`: Mach "
+                        f"{box.mach_min:g} to {box.mach_max:g}, dynamic pressure {box.dynamic_pressure_min_pa:g} to "
+                        f"{box.dynamic_pressure_max_pa:g} Pa, altitude at least {box.altitude_min_km:g} km. Mach is V "
+                        "over the speed of sound sqrt(gamma R T(h)) of NASA Glenn's Mars temperature profile "
+                        f"(gamma {pl.specific_heat_ratio:g}, R {pl.gas_constant_jkgk:g} J/(kg K); entryguide.deploy), "
+                        "the dynamic pressure the plant's own. The share counts every run of the law: one that does "
+                        "not end `ok` is outside."))
+    rows = [["Law", "inside the box", "Mach: 1st percentile", "median", "99th percentile",
+             "dynamic pressure (Pa): 1st percentile", "median", "99th percentile"]]
+    for law in laws:
+        m, q = summary_row(summary, law, "mach_final"), summary_row(summary, law, "dynamic_pressure_final_pa")
+        rows.append([law_heading(law), f"{m['in_deploy_box_share'] * 100:.1f} %", fmt(m["p01"], 3), fmt(m["median"], 3),
+                     fmt(m["p99"], 3), fmt(q["p01"], 1), fmt(q["median"], 1), fmt(q["p99"], 1)])
+    b.append(Block("table", rows=rows))
+    for name, caption in figs:
+        if name == "fig11_deploy_box.png":
+            b.append(Block("figure", caption, path=name))
+    return b
