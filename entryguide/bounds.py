@@ -154,14 +154,36 @@ def fly_lift_extremes(setup: Setup, reference: Reference, factors) -> dict[str, 
     return cols
 
 
-def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[str, np.ndarray]:
-    """Fly every row of ``factors`` at bank 0 and 180 deg in the ideal loop and in ``setup``'s; the bound columns.
+def fly_physical_extremes(setup: Setup, factors) -> dict[str, np.ndarray]:
+    """Every row of ``factors`` flown at constant bank 0 and 180 deg as the plant alone (no loop: the physical
+    bound), by the step-controlled Dormand-Prince pair of :mod:`entryguide.core.extremes`: downrange and status."""
+    from entryguide.core import layout as ly
+    from entryguide.core.extremes import fly_constant_bank_batch
+    from entryguide.dispersions import run_parameters
+    from entryguide.model import initial_state, parameter_vector
 
-    When ``setup``'s loop is the ideal one (the paper's) the flights are flown once and both bounds are
-    the same columns.
+    batch = np.ascontiguousarray(run_parameters(parameter_vector(setup, constant_bank_law().name), factors))
+    y0 = initial_state(setup)[:ly.N_PLANT].copy()
+    cols = {}
+    for name, bank in (("lift_up", LIFT_UP_DEG), ("lift_down", LIFT_DOWN_DEG)):
+        out = np.zeros((batch.shape[0], 2 + ly.N_PLANT))
+        fly_constant_bank_batch(y0, batch, math.cos(math.radians(bank)), out)
+        cols[f"{name}_km"] = out[:, 2 + ly.Y_S] / 1e3
+        cols[f"{name}_status"] = np.array([ly.STATUS_NAMES[int(s)] for s in out[:, 0]], dtype=object)
+    cols["bound_km"] = downrange_bound_km(cols["lift_up_km"], cols["lift_down_km"], setup.targets.downrange_km)
+    return cols
+
+
+def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[str, np.ndarray]:
+    """Fly every row of ``factors`` at bank 0 and 180 deg as the plant alone and in ``setup``'s loop; the bound
+    columns.
+
+    The physical bound's flights are the plant's alone (:func:`fly_physical_extremes`, step-controlled); when
+    ``setup``'s loop is the ideal one (the paper's) they are also its loop bound (flown once).  A flight-like
+    loop's bound is flown through that loop (:func:`fly_lift_extremes`: its cycle, actuator, reversals, clamp).
     """
     ideal = physical_setup(setup)
-    physical = fly_lift_extremes(ideal, reference, factors)
+    physical = fly_physical_extremes(ideal, factors)
     loop = physical if ideal == setup else fly_lift_extremes(setup, reference, factors)
     return {
         "altitude_floor_km": altitude_floor_km(setup, reference, factors),

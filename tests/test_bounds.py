@@ -90,16 +90,17 @@ def test_no_smooth_bank_history_flies_farther_than_lift_up_on_the_worst_draw(ref
 
 
 def test_bounds_flights_are_the_constant_bank_flights(reference):
-    """fly_bounds flies exactly fly_entry's bank 0 and 180 deg, status kept (lift down may hit the ground)."""
+    """fly_bounds flies fly_entry's bank 0 and 180 deg (the plant alone, step-controlled: within a millimetre of
+    the closed loop's 0.2 s RK4), status kept (lift down may hit the ground)."""
     setup = campaign_setup(Setup(), 0.425)
     factors = [Factors(1.05, 0.8, 0.7, 1.3), WORST]
     cols = fly_bounds(setup, reference, factor_matrix(factors))
     for j, f in enumerate(factors):
         up = fly_entry(setup, "open-loop", f, bank_deg=0.0).terminal
         down = fly_entry(setup, "open-loop", f, bank_deg=180.0).terminal
-        assert cols["downrange_lift_up_km"][j] == up["downrange_km"] and cols["lift_up_status"][j] == up["status"]
-        assert cols["downrange_lift_down_km"][j] == down["downrange_km"]
-        assert cols["lift_down_status"][j] == down["status"]
+        assert abs(cols["downrange_lift_up_km"][j] - up["downrange_km"]) < 1e-6  # km
+        assert abs(cols["downrange_lift_down_km"][j] - down["downrange_km"]) < 1e-6
+        assert cols["lift_up_status"][j] == up["status"] and cols["lift_down_status"][j] == down["status"]
     assert list(cols["lift_down_status"]) == ["ground_impact", "ok"]
 
 
@@ -142,7 +143,7 @@ def test_one_switch_to_lift_down_goes_at_most_the_stated_margin_beyond_lift_up(r
     row = parameter_vector(setup, "linear-bank", WORST)
     lift_up = fly_bounds(setup, reference, factor_matrix([WORST]))["downrange_lift_up_km"][0]
     below_vf = bb.bang_bang_downrange_km(setup, row, np.array([400.0]), 1.0)[0]  # never switches: lift up
-    assert below_vf == pytest.approx(lift_up, abs=1e-9)
+    assert below_vf == pytest.approx(lift_up, abs=1e-6)  # km: the bound is flown step-controlled, this by RK4
     v_s, best_km = bb.best_switch(setup, row, np.arange(523.0, 3000.0, 20.0), 1.0)
     gain_m = (best_km - lift_up) * 1e3
     assert 1.0 < gain_m <= BANG_BANG_GAIN_M and 540.0 < v_s < 600.0  # measured 8.5 m at 562 m/s

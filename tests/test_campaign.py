@@ -154,7 +154,7 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
                                         "abs_crossrange_km", "reversals", "downrange_loop_excess_km",
                                         "downrange_loop_bound_km", "range_to_target_km", "abs_range_to_target_km",
                                         "peak_decel_g", "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2",
-                                        "heat_load_jcm2"}
+                                        "heat_load_jcm2", "mach_final", "dynamic_pressure_final_pa"}
     for _, row in summary.iterrows():
         ok = runs[(runs["law"] == row["law"]) & (runs["status"] == "ok")]
         q = row["quantity"]

@@ -237,15 +237,17 @@ def test_single_cli_json_is_pinned():
     assert obj["t_final_s"] == pytest.approx(t_final, abs=S)
 
 
-# the 40-run default campaign (seed 20190425, tests/conftest.py default_campaign): law -> quantity -> (mean, std)
+# the 40-run default campaign (seed 20190425, tests/conftest.py default_campaign): law -> quantity -> (mean, std).
+# downrange_excess_km re-pinned when the bound flights moved to the step-controlled Dormand-Prince pair
+# (core/extremes.py): by 1.0e-8 km (10 micrometres) in the mean; every law's own value unchanged.
 SUMMARY_GOLDEN = {
     "nussbaum": {"downrange_error_km": (0.939208298968498, 15.186856594844011),
                  "altitude_error_km": (-0.9054344805292089, 1.943606121141471),
-                 "downrange_excess_km": (10.851646752233535, 10.312961672589356),
+                 "downrange_excess_km": (10.851646762467123, 10.312961670608109),
                  "altitude_residual_km": (-0.03222347583619311, 0.07933923970934363)},
     "hgogl": {"downrange_error_km": (2.739762989665098, 23.671406751638376),
               "altitude_error_km": (-0.945216254493846, 1.3503765059599184),
-              "downrange_excess_km": (17.00054751542737, 16.321201136655983),
+              "downrange_excess_km": (17.00054752566096, 16.321201132916897),
               "altitude_residual_km": (-0.07200524980083017, 0.6507596698061617)},
 }
 SUMMARY_UNREACHABLE_RUNS = [34]  # 6.9 km short even lift up: unreachable share 1/40
