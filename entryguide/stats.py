@@ -188,13 +188,14 @@ def law_heading(law: str) -> str:
 
 def _per_law_text(summary: pd.DataFrame, laws: list[str]) -> list[str]:
     """One line per law (for many laws): signed and absolute downrange and altitude statistics."""
-    head = (f"{'law':24}{'downrange: mean':>16}{'std':>9}{'|dr| p99':>10}{'altitude: mean':>16}{'std':>9}"
+    lw = max(24, max(len(law_heading(law)) for law in laws) + 2)  # the widest law name sets the first column
+    head = (f"{'law':{lw}}{'downrange: mean':>16}{'std':>9}{'|dr| p99':>10}{'altitude: mean':>16}{'std':>9}"
             f"{'|alt| p99':>10}")
     lines = [head]
     for law in laws:
         dr, adr = _row(summary, law, "downrange_error_km"), _row(summary, law, "abs_downrange_error_km")
         al, aal = _row(summary, law, "altitude_error_km"), _row(summary, law, "abs_altitude_error_km")
-        lines.append(f"{law_heading(law):24}{fmt(dr['mean']):>16}{fmt(dr['std']):>9}{fmt(adr['p99']):>10}"
+        lines.append(f"{law_heading(law):{lw}}{fmt(dr['mean']):>16}{fmt(dr['std']):>9}{fmt(adr['p99']):>10}"
                      f"{fmt(al['mean']):>16}{fmt(al['std']):>9}{fmt(aal['p99']):>10}")
     return lines
 
@@ -205,7 +206,9 @@ def terminal_text(summary: pd.DataFrame) -> str:
     if len(laws) > 3:
         lines = ["Statistics over runs with status ok, km"] + _per_law_text(summary, laws)
         return "\n".join(lines + _status_and_bound_lines(summary, laws))
-    w = max(11, max(len(law) for law in laws) + 2)
+    # a column per law under each quantity: wide enough for the law's name and, together, for the quantity's label
+    widest = max(len(label) for label in QUANTITIES.values()) + 2
+    w = max(11, max(len(law) for law in laws) + 2, -(-widest // len(laws)))
     span = w * len(laws)
     lines = [f"{'':20}" + "".join(f"{QUANTITIES[q]:>{span}}" for q in QUANTITIES),
              f"{'':20}" + "".join(f"{law:>{w}}" for _ in QUANTITIES for law in laws)]
