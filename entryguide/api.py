@@ -108,15 +108,16 @@ def _campaign_laws(laws) -> list[str] | None:
     return [_check_law(law, allowed=registry.CAMPAIGN_LAWS) for law in laws]
 
 
-def _config(config) -> "Config":
-    """A Config from a TOML path, a Config, or None (the built-in defaults)."""
+def _config(config, check_runs: bool = True) -> "Config":
+    """A Config from a TOML path, a Config, or None (the built-in defaults); ``check_runs=False`` when a
+    run count given beside it replaces the file's (the plan checks the design with that count)."""
     from entryguide.config import load_config
     from entryguide.model import Config
 
     if isinstance(config, Config):
         return config
     if config is None or isinstance(config, (str, os.PathLike)):
-        return load_config(config)
+        return load_config(config, check_runs=check_runs)
     raise ConfigError("--config", f"must be a TOML file path or an entryguide Config, got {type(config).__name__}")
 
 
@@ -517,7 +518,7 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
     from entryguide.backends import check_backend
 
     check_backend(backend, workers, scheduler)  # before anything is read or written
-    cfg = _config(config)
+    cfg = _config(config, check_runs=runs is None)  # --runs replaces the file's count before the design is checked
     plan = plan_with(cfg, runs, seed, laws, save_trajectories)
     folder = Path(out) if out is not None else default_folder("compare" if report else "montecarlo")
     command = _command or _default_command(out=str(folder), config=None if config is None else str(config),
@@ -526,6 +527,9 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
                                            workers=workers, scheduler=scheduler, report=report)
     say = log or (lambda message: None)
     warn = log or (lambda message: warnings.warn(message, stacklevel=3))
+    if resume and _never_started(folder):  # a campaign killed in its start-up left the folder empty: start it
+        say(f"--resume: no campaign had started in {folder} (it holds nothing); starting it")
+        resume = False
     if resume:
         _check_resume_options(folder, config, cfg, runs, laws, seed, save_trajectories, warn)
     with campaign_lock(folder, command, create=not resume):  # owned from the campaign through the report
@@ -542,6 +546,16 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
             fly_extras(folder, result.plan, result.manifest["workers"], STUDIES, say)
             write_report(folder, command, STUDIES)
     return campaign
+
+
+def _never_started(folder: Path) -> bool:
+    """Whether ``folder`` is a folder that holds nothing but (perhaps) a campaign's lock file: nothing to lose."""
+    from entryguide.campaign import LOCK_FILE
+
+    try:
+        return folder.is_dir() and all(p.name == LOCK_FILE for p in folder.iterdir())
+    except OSError:
+        return False
 
 
 def _check_resume_options(folder, config, cfg, runs, laws, seed, save_trajectories, warn) -> None:

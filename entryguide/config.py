@@ -266,8 +266,11 @@ def validate_dispersion(spec_, d, where: str = "") -> None:
             raise ConfigError(field, "truncation interval holds no probability mass", where)
 
 
-def config_from_dict(data: dict, source: str = "", text: str | None = None) -> Config:
-    """A validated :class:`Config` from a parsed TOML/JSON mapping (overlay on the defaults)."""
+def config_from_dict(data: dict, source: str = "", text: str | None = None, check_runs: bool = True) -> Config:
+    """A validated :class:`Config` from a parsed TOML/JSON mapping (overlay on the defaults).
+
+    ``check_runs=False`` leaves the Saltelli design's run count unchecked: a command line that gives
+    ``--runs`` checks the design with its count instead (:func:`entryguide.campaign.plan_with`)."""
     loc = _Locator(source or None, text)
     base = Config()
     for key in data:
@@ -341,7 +344,8 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None) -> C
         atmosphere = build_dataclass(AtmospherePerturbation, values, "atmosphere.perturbation", base.atmosphere, loc)
         atmosphere = _resolve_profiles(atmosphere, setup, source, loc, dispersions)
     config = Config(setup=setup, dispersions=dispersions, montecarlo=mc, atmosphere=atmosphere, sensors=sensors)
-    check_design(config, "montecarlo.runs", loc.where("montecarlo", "runs"))
+    if check_runs:
+        check_design(config, "montecarlo.runs", loc.where("montecarlo", "runs"))
     noisy = sensors.drag_noise_ms2 > 0.0 or sensors.lift_noise_ms2 > 0.0
     if noisy and setup.guidance.cycle_s <= 0.0:
         raise ConfigError("sensors.drag_noise_ms2/lift_noise_ms2", "white noise needs a sampled law: set "
@@ -379,8 +383,9 @@ def _resolve_profiles(atmosphere: AtmospherePerturbation, setup, source: str, lo
     return dataclasses.replace(atmosphere, file=str(path), file_sha256=digest)
 
 
-def load_config(path: str | Path | None = None) -> Config:
-    """Load and validate a TOML configuration; ``None`` gives the built-in defaults."""
+def load_config(path: str | Path | None = None, check_runs: bool = True) -> Config:
+    """Load and validate a TOML configuration; ``None`` gives the built-in defaults (``check_runs``: see
+    :func:`config_from_dict`)."""
     if path is None:
         return Config()
     p = Path(path)
@@ -391,7 +396,7 @@ def load_config(path: str | Path | None = None) -> Config:
         raise ConfigError("--config", f"{p} is not valid TOML: {exc}") from None
     except RecursionError:
         raise ConfigError("--config", f"{p} nests tables or arrays too deeply for a configuration") from None
-    return config_from_dict(data, str(p), text)
+    return config_from_dict(data, str(p), text, check_runs)
 
 
 def read_config_text(p: Path) -> str:
