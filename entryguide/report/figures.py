@@ -33,6 +33,48 @@ def _color(law: str, i: int) -> str:
     return own or f"C{i + 2}"
 
 
+#: the share of each law's runs a shared axis may leave out at each end (its 0.5 and 99.5 percentiles)
+ROBUST_TAIL_PCT = 0.5
+#: a law whose 0.5-99.5 percentile span is wider than this many times the median law's sets no shared axis
+WIDE_LAW_FACTOR = 3.0
+#: legends with more entries than this go outside the axes (beside them), fewer take the emptiest corner
+MAX_LEGEND_INSIDE = 4
+
+
+def robust_range(data: list[np.ndarray]) -> tuple[float, float] | None:
+    """A shared axis range for several laws' values that one law's outliers do not set: the union of the
+    laws' 0.5-99.5 percentile ranges, leaving out a law whose span is more than WIDE_LAW_FACTOR times the
+    median span (with three laws or more); None without values."""
+    spans = [(float(np.percentile(d, ROBUST_TAIL_PCT)), float(np.percentile(d, 100 - ROBUST_TAIL_PCT)))
+             for d in data if len(d)]
+    if not spans:
+        return None
+    widths = np.array([hi - lo for lo, hi in spans])
+    keep = [s for s, w in zip(spans, widths) if len(spans) < 3 or w <= WIDE_LAW_FACTOR * np.median(widths)]
+    lo, hi = min(s[0] for s in keep), max(s[1] for s in keep)
+    if not hi > lo:
+        lo, hi = min(s[0] for s in spans) - 0.5, max(s[1] for s in spans) + 0.5
+    pad = 0.03 * (hi - lo)
+    return lo - pad, hi + pad
+
+
+def outside_counts(data: list[np.ndarray], laws: list[str], lim) -> str:
+    """"law n" for every law with values outside ``lim`` ("" when none are)."""
+    if lim is None:
+        return ""
+    counts = [(law, int(np.sum((d < lim[0]) | (d > lim[1])))) for law, d in zip(laws, data)]
+    return ", ".join(f"{_label(law)} {n}" for law, n in counts if n)
+
+
+def legend(ax, **kw) -> None:
+    """A legend that covers no data: in the emptiest corner when short, beside the axes when long."""
+    handles, _ = ax.get_legend_handles_labels()
+    if len(handles) > MAX_LEGEND_INSIDE:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
+    else:
+        ax.legend(loc="best", **kw)
+
+
 def setup_matplotlib():
     """matplotlib on the Agg backend with the report's style; returns pyplot."""
     import matplotlib
@@ -73,13 +115,13 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
             ax.plot(df[x], df[y], ls, color=_color(law, i), lw=1.2, label=_label(law))
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
-        ax.legend(loc="best")
+        legend(ax)
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     overlay(axes[0], "t_s", "drag_ms2", "drag acceleration (m/s^2)", which=laws)
     ref = nominal[REFERENCE]
     axes[0].plot(ref["t_s"], ref["drag_ms2"], "k--", lw=1.0, label="reference D*")
-    axes[0].legend(loc="best")
+    legend(axes[0])
     overlay(axes[1], "t_s", "v_kms", "velocity (km/s)")
     save(fig, "fig2_drag_velocity.png", "Nominal case: drag acceleration with its reference, and velocity")
 
@@ -92,7 +134,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
                      label=_label(law))
     axes[1].set_xlabel("time (s)")
     axes[1].set_ylabel("downrange minus reference\ndownrange at equal time (km)")
-    axes[1].legend(loc="best")
+    legend(axes[1])
     ends = []
     for law in laws:
         df = nominal[law]
@@ -121,7 +163,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
     if observed:
         axes[0, 1].set_xlabel("time (s)")
         axes[0, 1].set_ylabel("drag-rate estimate error (m/s^3)")
-        axes[0, 1].legend(loc="best")
+        legend(axes[0, 1])
     save(fig, "fig5_drag_rate.png", "Nominal case: drag rate" + (", and the drag-rate estimate error of the laws "
          "with an observer (feedback on)" if observed else ""))
 
@@ -132,7 +174,8 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
     cut = f" (runs 0-{MAX_SCATTER_RUNS - 1} of {n_runs} shown)" if n_runs > MAX_SCATTER_RUNS else ""
     ncol = min(len(laws), 4)
     nrow = -(-len(laws) // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 3.8 * nrow), sharex=True, sharey=True, squeeze=False)
+    # each panel its own axes: a law with a wide spread (open loop) squashes no other
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 3.8 * nrow), squeeze=False)
     for ax in axes.flat[len(laws):]:
         ax.set_visible(False)
     for i, law in enumerate(laws):
@@ -143,20 +186,27 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
         ax.set_xlabel("downrange error (km)")
         ax.set_ylabel("altitude error (km)")
     save(fig, "fig6_mc_scatter.png", "Monte Carlo: downrange against altitude error per law (the paper's Figs. 6-7)"
-         + cut)
+         + ("; each panel has its own axes" if len(laws) > 1 else "") + cut)
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig, axes = plt.subplots(1, 2, figsize=(10 if len(laws) <= MAX_LEGEND_INSIDE else 12, 3.6))
+    left_out = []
     for j, q in enumerate(QUANTITIES):
         data = [ok[ok["law"] == law][q].to_numpy() for law in laws]
-        allv = np.concatenate(data) if data else np.zeros(1)
-        bins = np.linspace(allv.min(), allv.max(), 41) if allv.size and allv.min() < allv.max() else 10
+        lim = robust_range(data)  # one law's tails do not set the shared bins
+        bins = np.linspace(lim[0], lim[1], 41) if lim is not None else 10
         for i, law in enumerate(laws):
             axes[j].hist(data[i], bins=bins, histtype="step", lw=1.4, color=_color(law, i),
                          label=_label(law))
         axes[j].set_xlabel(QUANTITIES[q])
         axes[j].set_ylabel("runs")
-        axes[j].legend(loc="best")
-    save(fig, "fig7_mc_histograms.png", "Monte Carlo: histograms of the terminal errors")
+        if j == len(QUANTITIES) - 1 or len(laws) <= MAX_LEGEND_INSIDE:
+            legend(axes[j])
+        outside = outside_counts(data, laws, lim)
+        if outside:
+            left_out.append(f"{QUANTITIES[q].split(' (')[0].lower()}: {outside}")
+    save(fig, "fig7_mc_histograms.png", "Monte Carlo: histograms of the terminal errors (shared bins over the laws' "
+         "0.5-99.5 percentile ranges" + (f"; runs outside the bins, not shown: {'; '.join(left_out)}" if left_out
+                                         else "") + ")")
 
     # one row per (quantity, law), so that no law hides another (the campaign's first three laws)
     shown = laws[:MAX_FACTOR_ROWS]
@@ -175,7 +225,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
          "(one row per law and error" + ("" if len(shown) == len(laws) else f"; {', '.join(shown)} of the "
                                           f"{len(laws)} laws") + ")" + cut)
     if has_bounds(runs):
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, axes = plt.subplots(1, 2, figsize=(11 if len(laws) <= MAX_LEGEND_INSIDE else 13, 4.2))
         for i, law in enumerate(laws):
             sub = scatter[scatter["law"] == law]
             axes[0].scatter(sub["altitude_floor_km"], sub["altitude_error_km"], s=4, alpha=0.5, color=_color(law, i),
@@ -190,11 +240,17 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
         axes[1].plot([lo, 0.0], [lo, 0.0], "k--", lw=1.0, label="error = bound")
         axes[1].set_xlabel("downrange bound: error left for the best bank history (km)")
         axes[1].set_ylabel("downrange error (km)")
-        for ax in axes:
-            ax.legend(loc="best", markerscale=3)
+        data = [ok[ok["law"] == law]["downrange_error_km"].to_numpy() for law in laws]
+        lim = robust_range(data + [ok["downrange_bound_km"].to_numpy()])
+        if lim is not None:
+            axes[1].set_ylim(min(lim[0], lo * 1.05), lim[1])
+        outside = outside_counts(data, laws, axes[1].get_ylim())
+        axes[0].legend(loc="best", handles=axes[0].get_legend_handles_labels()[0][-1:])  # the dashed line only
+        legend(axes[1], markerscale=3)
         save(fig, "fig9_bounds.png", "What bounds the miss: altitude error against the altitude floor, and downrange "
              "error against the downrange bound (0 for reachable draws; for a draw that falls short, bound < 0, no bank "
-             "history ends above the dashed line)" + cut)
+             "history ends above the dashed line)" + (f"; runs beyond the downrange axis, not shown: {outside}"
+                                                        if outside else "") + cut)
         fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(laws) + 2.0), 4.2))
         data = [ok[ok["law"] == law]["downrange_excess_km"].to_numpy() for law in laws]
         ax.boxplot(data, whis=(1, 99), showfliers=True, flierprops={"markersize": 2})

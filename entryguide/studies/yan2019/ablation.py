@@ -83,11 +83,12 @@ def ablation_blocks(rows, nominal, same_plan, folder: Path, plan_runs: int = 0) 
         nom = nominal[r["key"]]
         nom_dr = fmt(nom["downrange_error_km"] * 1e3, 1) if nom["status"] == "ok" else nom["status"]
         nom_alt = fmt(nom["altitude_error_km"] * 1e3, 2) if nom["status"] == "ok" else nom["status"]
-        table.append([r["variant"], r["changes"], f"{r['ok']}/{r['runs']}", fmt(r["downrange_mean_km"], 2),
-                      fmt(r["downrange_std_km"], 2), fmt(r["altitude_mean_km"], 3), fmt(r["altitude_std_km"], 3),
-                      fmt(r["saturation_time_mean_s"], 1),
+        stat = fmt if r["ok"] else (lambda x, digits=4: "-")  # no run ok: no statistic, not "nan"
+        table.append([r["variant"], r["changes"], f"{r['ok']}/{r['runs']}", stat(r["downrange_mean_km"], 2),
+                      stat(r["downrange_std_km"], 2), stat(r["altitude_mean_km"], 3), stat(r["altitude_std_km"], 3),
+                      stat(r["saturation_time_mean_s"], 1),
                       fmt(r["monitor_max"], 4) if np.isfinite(r["monitor_max"]) else "-",
-                      fmt(r.get("excess_p99_km", math.nan), 2), fmt(r.get("residual_std_km", math.nan), 3), nom_dr,
+                      stat(r.get("excess_p99_km", math.nan), 2), stat(r.get("residual_std_km", math.nan), 3), nom_dr,
                       nom_alt])
     b.append(Block("table", rows=table))
     by = {r["key"]: r for r in rows}
