@@ -606,7 +606,9 @@ def build_report(folder: PathLike, *, fly_nominal: bool = False, log: Callable[[
     Writes ``report.md`` (figures as PNG files beside it), a self-contained
     ``report.html`` and ``config.toml`` (the resolved configuration) into the folder.
     Statistics and figures are computed from ``runs.parquet`` (the columns they need
-    only) and the nominal flights in ``nominal/``.
+    only) and the nominal flights in ``nominal/``; a folder without them (made by
+    ``run_campaign`` without ``report``) gets the campaign's statistics and figures, and a
+    line saying that ``fly_nominal=True`` adds the rest.
 
     Parameters
     ----------
@@ -627,8 +629,8 @@ def build_report(folder: PathLike, *, fly_nominal: bool = False, log: Callable[[
     Raises
     ------
     CampaignError
-        Not a finished campaign, no nominal flights (without ``fly_nominal``), a
-        damaged file (the message says how to rebuild it), or a folder in use.
+        Not a finished campaign, a damaged file (the message says how to rebuild it),
+        or a folder in use.
 
     Examples
     --------

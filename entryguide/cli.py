@@ -248,8 +248,8 @@ def compare_laws(
 def report(
     folder: Path = typer.Argument(..., help="A finished campaign folder."),
     fly_nominal: bool = typer.Option(False, "--fly-nominal", help="Fly and store what compare-laws adds first: "
-                                     "the nominal cases, the ideal loop and each applicable study's extras (for a "
-                                     "folder made by montecarlo)."),
+                                     "the nominal cases, the ideal loop and each applicable study's extras (a "
+                                     "folder made by montecarlo gets a statistics-only report without it)."),
     debug: bool = DebugOpt,
 ):
     """Rebuild the report of a finished campaign folder.

@@ -165,11 +165,16 @@ def test_report_rebuild_is_deterministic_and_flies_nothing(report_dir, monkeypat
     assert strip((report_dir / "report.md").read_text()) == strip(md_before)
 
 
-def test_report_of_a_montecarlo_folder_needs_fly_nominal(tmp_path):
+def test_report_of_a_montecarlo_folder_has_its_statistics_and_says_how_to_add_the_nominal(tmp_path):
     out = tmp_path / "mc"
     assert runner.invoke(app, ["montecarlo", "--runs", "6", "--out", str(out), "--no-progress"]).exit_code == 0
     r = runner.invoke(app, ["report", str(out)])
-    assert r.exit_code == 2 and "--fly-nominal" in r.output
+    assert r.exit_code == 0, r.output
+    md = (out / "report.md").read_text()
+    assert "## Monte Carlo statistics (Table 3 layout)" in md and "fig6_mc_scatter.png" in md
+    assert f"entryguide report {out} --fly-nominal" in md  # how to add what is left out
+    assert "fig2_drag_velocity.png" not in md and not (out / "fig4_bank_gamma.png").exists()
+    assert not (out / "nominal").exists() and (out / "report.html").exists()
     r = runner.invoke(app, ["report", str(out), "--fly-nominal"])
     assert r.exit_code == 0, r.output
     assert (out / "report.html").exists() and (out / "nominal" / "nussbaum.parquet").exists()

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from entryguide import laws as registry
 from entryguide.campaign import load_campaign
-from entryguide.extras import load_nominal
+from entryguide.extras import NOMINAL_DIR, load_nominal
 from entryguide.io import write_text
 from entryguide.provenance import describe
 from entryguide.report.figures import draw_figures
@@ -25,10 +25,15 @@ from entryguide.stats import CAMPAIGN_STATUSES, QUANTITIES, law_heading, paired_
 from entryguide.study import ReportContext
 
 
+#: how a report without nominal flights gets them (and the extra flights of compare-laws)
+NO_NOMINAL_FIX = "entryguide report {folder} --fly-nominal"
+
+
 def build_report(folder: Path, command: str = "", studies=()) -> Path:
     """Write report.md, report.html, config.toml and the figures into a finished campaign folder.
 
-    Nothing is flown: the nominal flights come from folder/nominal/, the ideal loop and each study's
+    Nothing is flown: the nominal flights come from folder/nominal/ (a folder without it, made by
+    ``montecarlo``, gets the campaign's statistics and figures without the nominal ones), the ideal loop and each study's
     extras from folder/variants/ (all written by :func:`entryguide.extras.fly_extras`).  ``studies``:
     the registered studies; those that apply to the campaign's laws add their published statistics,
     figures and sections.
@@ -40,11 +45,13 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
     setup = config.setup
     ref_info = manifest["reference"]  # the reference designed when the campaign was flown
     applying = [s for s in studies if s.applies(laws)]
-    nominal, nominal_terminal = load_nominal(folder, laws)
+    # a montecarlo folder has no nominal flights: its report is the campaign's statistics without them
+    has_nominal = (folder / NOMINAL_DIR).is_dir()
+    nominal, nominal_terminal = load_nominal(folder, laws) if has_nominal else (None, {})
     summary = summary_table(runs, laws)
     write_text(config_toml(config), folder / "config.toml")
-    figs = [f for s in applying for f in s.figures(folder, nominal, laws)] + draw_figures(folder, setup, nominal, runs,
-                                                                                           laws)
+    figs = [f for s in applying for f in s.figures(folder, nominal or {}, laws)] + draw_figures(folder, setup, nominal,
+                                                                                                 runs, laws)
 
     mc = config.montecarlo
     e, t, pl, ve, ob, sg = setup.entry, setup.targets, setup.planet, setup.vehicle, setup.observer, setup.safeguards
@@ -88,13 +95,18 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
     b.append(Block("table", rows=dispersion_rows(config)))
 
     b.append(Block("h2", "Nominal case"))
-    rows = [["Law", "status", "downrange error (km)", "altitude error (km)", "final time (s)", "time in saturation (s)",
-             "max abs drag error (m/s^2)"]]
-    for law in laws:
-        tt = nominal_terminal[law]
-        rows.append([law_heading(law), tt["status"], fmt(tt["downrange_error_km"]), fmt(tt["altitude_error_km"]), fmt(tt["t_final_s"], 2),
-                     fmt(tt["saturation_time_s"], 2), fmt(tt["max_abs_drag_error_ms2"])])
-    b.append(Block("table", rows=rows))
+    if nominal is None:
+        b.append(Block("p", f"This folder holds no nominal flights (a `montecarlo` campaign): the nominal table, the "
+                            "nominal figures and the sections of the extra flights are left out. "
+                            f"`{NO_NOMINAL_FIX.format(folder=folder)}` flies and adds them."))
+    else:
+        rows = [["Law", "status", "downrange error (km)", "altitude error (km)", "final time (s)",
+                 "time in saturation (s)", "max abs drag error (m/s^2)"]]
+        for law in laws:
+            tt = nominal_terminal[law]
+            rows.append([law_heading(law), tt["status"], fmt(tt["downrange_error_km"]), fmt(tt["altitude_error_km"]),
+                         fmt(tt["t_final_s"], 2), fmt(tt["saturation_time_s"], 2), fmt(tt["max_abs_drag_error_ms2"])])
+        b.append(Block("table", rows=rows))
 
     b.extend(table3_blocks(summary, laws, [(s.title, s.reference_statistics(), s.table3_note()) for s in applying
                                            if s.reference_statistics()]))

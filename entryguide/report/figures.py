@@ -96,9 +96,9 @@ def save_figure(fig, folder: Path, name: str) -> None:
     plt.close(fig)
 
 
-def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], runs: pd.DataFrame,
-             laws: list[str]) -> list[tuple[str, str]]:
-    """Draw the figures into ``folder``; (file name, caption) of each."""
+def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | None, runs: pd.DataFrame,
+                 laws: list[str]) -> list[tuple[str, str]]:
+    """Draw the figures into ``folder``; (file name, caption) of each (``nominal`` None: no nominal figures)."""
     plt = setup_matplotlib()
     figs = []
 
@@ -107,6 +107,9 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
         figs.append((name, caption))
 
     flown = [REFERENCE] + laws
+    if nominal is None:  # no nominal flights (a montecarlo folder): the campaign's figures only
+        _campaign_figures(plt, save, runs, laws)
+        return figs
 
     def overlay(ax, x, y, ylabel, xlabel="time (s)", which=flown):
         for i, law in enumerate(which):
@@ -167,6 +170,12 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
     save(fig, "fig5_drag_rate.png", "Nominal case: drag rate" + (", and the drag-rate estimate error of the laws "
          "with an observer (feedback on)" if observed else ""))
 
+    _campaign_figures(plt, save, runs, laws)
+    return figs
+
+
+def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str]) -> None:
+    """The Monte Carlo figures (6-10): they need the campaign's runs only."""
     ok = runs[runs["status"] == "ok"]
     # scatter plots show the runs below MAX_SCATTER_RUNS (the same draws for every law): their cost stays flat
     n_runs = int(runs["run"].max()) + 1 if len(runs) else 0
@@ -262,4 +271,3 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame], r
         save(fig, "fig10_excess.png", "Downrange miss beyond the per-draw bound, per law (box: quartiles, whiskers: 1st "
              "and 99th percentiles; symmetric-log scale, linear within 0.1 km): what a better bank history could "
              "still have removed")
-    return figs

@@ -55,9 +55,10 @@ def claims_blocks(runs: pd.DataFrame, summary: pd.DataFrame, nominal_terminal: d
                 if "cap_1" in by else "")
     items.append(("The proposed law saturates for much shorter than HGOGL (Sec. 5, Fig. 4)",
                   "refuted" if sat["nussbaum"] >= sat["hgogl"] else "confirmed",
-                  f"mean time in saturation {sat['nussbaum']:.1f} s against {sat['hgogl']:.1f} s over the campaign; "
-                  f"nominal {nominal_terminal['nussbaum']['saturation_time_s']:.1f} s against "
-                  f"{nominal_terminal['hgogl']['saturation_time_s']:.1f} s{cap_note}"))
+                  f"mean time in saturation {sat['nussbaum']:.1f} s against {sat['hgogl']:.1f} s over the campaign"
+                  + (f"; nominal {nominal_terminal['nussbaum']['saturation_time_s']:.1f} s against "
+                     f"{nominal_terminal['hgogl']['saturation_time_s']:.1f} s" if nominal_terminal else "")
+                  + cap_note))
     if has_bounds(runs):
         fx = bounds_facts(runs, laws)
         paper_alt = min(PAPER_TABLE3[("nussbaum", "altitude_error_km")]["std"],
