@@ -169,13 +169,17 @@ def single(
                                     density_factor=density_factor, cl_factor=cl_factor, cd_factor=cd_factor,
                                     bank_deg=bank_deg, trajectory=out is not None)
             stored = None
+        from entryguide.config import load_config
+
+        # a re-flown run flies everything its campaign dispersed; a single flight flies none of it
+        skipped = [] if from_dir is not None else display.not_flown(load_config(config))
         written = []
         if out is not None:
             written = display.write_single_outputs(out, flight, with_reference=bank_deg is None)
         if as_json:
-            typer.echo(json.dumps(display.single_json(flight, stored)))
+            typer.echo(json.dumps(display.single_json(flight, stored, skipped)))
         else:
-            typer.echo(display.single_report(flight, stored, written))
+            typer.echo(display.single_report(flight, stored, written, skipped))
 
 
 def _run_campaign(interrupt_code: int = 130, **kwargs):

@@ -49,23 +49,61 @@ def _finite_or_none(v):
     return None if isinstance(v, float) and not math.isfinite(v) else v
 
 
-def single_json(flight, stored: dict | None = None) -> dict:
-    """The `--json` object: terminal values, law and factors (and the match with a stored run).
+def not_flown(config) -> list[str]:
+    """What ``config`` disperses that `single` does not fly (it flies the undispersed set-up with the factors
+    given): the dispersions beyond the four plant factors, the atmosphere's perturbation, sensor noise."""
+    from entryguide.model import DISPERSED, FACTOR_NAMES
+
+    out = []
+    for spec in DISPERSED:
+        if spec.name in config.dispersions and spec.name not in FACTOR_NAMES:
+            what = ("entry-state dispersions" if spec.name.startswith("entry_") else
+                    "sensor errors" if spec.section == "sensors" else f"{spec.name.replace('_', ' ')} dispersion")
+            if what not in out:
+                out.append(what)
+    if config.atmosphere.model != "none":
+        out.append(f"{config.atmosphere.model} atmosphere perturbation")
+    s = config.sensors
+    if s.drag_noise_ms2 > 0 or s.lift_noise_ms2 > 0:
+        out.append("accelerometer noise")
+    return out
+
+
+NOT_FLOWN_FIX = "to fly a campaign's run with them: entryguide single --from DIR --run N"
+
+
+def single_json(flight, stored: dict | None = None, skipped: list[str] | None = None) -> dict:
+    """The `--json` object: terminal values, reversals, law and factors (and the match with a stored run);
+    ``not_flown``: what the configuration disperses that this flight did not fly (``skipped``).
 
     Non-finite values (e.g. the activation time of a run that never activated) are null.
     """
     obj = {k: _finite_or_none(flight.terminal[k]) for k in SINGLE_JSON_KEYS}
+    obj["reversals"] = int(flight.terminal["reversals"])
+    obj["reversal_times_s"] = list(flight.terminal.get("reversal_times_s", []))
     obj["law"] = flight.law
     obj.update({f"{k}_factor": v for k, v in dataclasses.asdict(flight.factors).items()})
+    obj["not_flown"] = list(skipped or [])
     if stored is not None:
         obj["run"] = int(stored["run"])
         obj["matches_stored_run"] = matches(flight, stored)
     return obj
 
 
-def single_report(flight, stored: dict | None = None, written: list | None = None) -> str:
+def _reversals_text(t: dict) -> str:
+    n = int(t["reversals"])
+    times = t.get("reversal_times_s", [])
+    if not n:
+        return "none"
+    shown = ", ".join(f"{x:.1f}" for x in times)
+    more = f" (times of the first {len(times)})" if len(times) < n else ""
+    return f"{n}, at {shown} s{more}" if times else str(n)
+
+
+def single_report(flight, stored: dict | None = None, written: list | None = None,
+                  skipped: list[str] | None = None) -> str:
     """The short terminal report of `entryguide single` (``stored``: the campaign row it re-flies,
-    with ``flown_by``)."""
+    with ``flown_by``; ``skipped``: what the configuration disperses that the flight did not fly)."""
     setup = flight.setup
     t = flight.terminal
     f = flight.factors
@@ -81,7 +119,11 @@ def single_report(flight, stored: dict | None = None, written: list | None = Non
         f"crossrange           {t['crossrange_km']:+.3f} km   (lon {t['lon_deg']:.4f} deg, lat {t['lat_deg']:.4f} deg)",
         f"time in saturation   {t['saturation_time_s']:.2f} s",
         f"max |drag error|     {t['max_abs_drag_error_ms2']:.4f} m/s^2   (feedback on {act})",
+        f"bank reversals       {_reversals_text(t)}",
     ]
+    if skipped:
+        lines.append(f"not flown            {', '.join(skipped)}: single flies the undispersed set-up with the "
+                     f"factors given; {NOT_FLOWN_FIX}")
     if stored is not None:
         if matches(flight, stored):
             lines.append(f"re-flown run {int(stored['run'])}: matches the stored terminal values: yes, exactly")
