@@ -46,6 +46,7 @@ import warnings
 from pathlib import Path
 
 import numba
+import numba.core.event
 from numba.core import caching
 from numba.core.dispatcher import Dispatcher
 from numba.core.errors import NumbaExperimentalFeatureWarning
@@ -186,6 +187,44 @@ def _attach_cache(dispatcher) -> None:
             _WARNED.append(True)
             warnings.warn(f"entryguide: no compiled-kernel cache ({exc}); kernels compile on every run",
                           RuntimeWarning, stacklevel=3)
+
+
+# ------------------------------------------------------- the compile notice ----
+# A cold compile takes about a minute; numba says nothing meanwhile.  numba announces every
+# compile that its cache could not serve ("numba:compile", never for a cache hit): the first
+# one of an entryguide kernel prints one line on stderr, once per process.
+
+COMPILE_NOTICE = "entryguide: compiling the kernels once (about a minute); the machine code is cached in {folder}"
+COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about a minute; no writable cache folder, so this "
+                           "happens on every run)")
+
+
+class _CompileNotice(numba.core.event.Listener):
+    def __init__(self):
+        self.said = False
+
+    def on_start(self, event):
+        if self.said:
+            return
+        dispatcher = (event.data or {}).get("dispatcher")
+        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+        if not module.startswith("entryguide"):
+            return
+        self.said = True
+        cached = getattr(dispatcher, "_cache", None)
+        text = (COMPILE_NOTICE.format(folder=cache_dir()) if isinstance(cached, _KeyedFunctionCache)
+                else COMPILE_NOTICE_NO_CACHE)
+        try:
+            print(text, file=sys.stderr, flush=True)
+        except (OSError, ValueError):  # no stderr (closed): compile in silence
+            pass
+
+    def on_end(self, event):
+        pass
+
+
+_NOTICE = _CompileNotice()
+numba.core.event.register("numba:compile", _NOTICE)
 
 
 # the law registry (entryguide.core.laws) iterates over a tuple of compiled functions with

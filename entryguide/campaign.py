@@ -334,8 +334,11 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
                                     trajectories=True)
             if not ok:
                 todo.append((law, start, stop))
-    total = len(plan.laws) * plan.runs
+    # the bar counts the law runs and the draws' bound flights (a draw's two open-loop flights count as one run):
+    # the bounds fly first, and a bar that stood still through them misjudged the time left
+    total = len(plan.laws) * plan.runs + (plan.runs if config.montecarlo.bounds else 0)
     remaining = sum(_law_runs(law, start, stop) for law, start, stop in todo)
+    left = sum(stop - start for _, start, stop in todo)
     if todo:  # compile (or load from the kernel cache) here, before any worker starts
         fly_many(setup, plan.laws[0], factors[:1], reference)  # one kernel serves every law
         for law in plan.laws:  # law tables (e.g. Apollo's) are built once, before any worker forks
@@ -351,6 +354,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
         meta = {"fingerprint": plan.fingerprint, "law": law, "start": start, "stop": stop}
         if law == bd.BOUNDS_PART:
             write_parquet(bd.bounds_frame(pd.DataFrame(task.draws), out), part_path(folder, law, start, stop), meta)
+            bar.update(stop - start)
             return
         if traj is not None:
             write_parquet(_trajectory_frame(setup, law, start, traj), trajectory_part_path(folder, law, start, stop), meta)
@@ -366,7 +370,8 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
         remove_stale_temp(folder)
         t0 = time.perf_counter()
         tqdm.monitor_interval = 0  # no monitor thread in the parent before workers are forked
-        bar = tqdm(total=total, initial=total - remaining, unit="run", desc="montecarlo", disable=not progress,
+        bar = tqdm(total=total, initial=total - left, unit="run", disable=not progress,
+                   desc="montecarlo + bounds" if config.montecarlo.bounds else "montecarlo",
                    dynamic_ncols=True, smoothing=0.1)
         try:
             if backend is not None:

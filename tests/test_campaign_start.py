@@ -36,3 +36,11 @@ def test_resume_of_a_folder_left_empty_by_its_start_up_starts_the_campaign(tmp_p
     r = CliRunner().invoke(app, ["montecarlo", "--resume", "--out", str(other), "--runs", "4", "--no-progress"])
     assert r.exit_code == 2 and "holds no campaign" in r.output
     assert (other / "notes.txt").read_text() == "mine"
+
+
+def test_the_progress_bar_counts_the_bound_flights(tmp_path, capfd):
+    # 4 draws: 2 laws x 4 runs and the 4 draws' bound flights (which fly first) in one bar
+    entryguide.run_campaign(tmp_path / "c", runs=4, workers=1, progress=True)
+    err = capfd.readouterr().err
+    assert "montecarlo + bounds" in err and "12/12" in err, err
+

@@ -178,6 +178,9 @@ def test_report_of_a_montecarlo_folder_has_its_statistics_and_says_how_to_add_th
     r = runner.invoke(app, ["report", str(out), "--fly-nominal"])
     assert r.exit_code == 0, r.output
     assert (out / "report.html").exists() and (out / "nominal" / "nussbaum.parquet").exists()
+    steps = r.stderr.splitlines()  # each long step is said on stderr as it starts
+    assert any(s.startswith("nominal flights") for s in steps) and any(s.startswith("ablation") for s in steps)
+    assert "nominal flights" not in r.stdout
 
 
 def test_report_of_an_empty_missing_or_unfinished_folder_exits_2(tmp_path):

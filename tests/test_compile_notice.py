@@ -1,0 +1,37 @@
+"""A compile the kernel cache cannot serve says so on stderr, once; a cache hit says nothing (issue 24, item 8)."""
+import os
+import subprocess
+import sys
+import textwrap
+
+
+def _run(tmp_path, cache):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(tmp_path)}
+    env.pop("NUMBA_DISABLE_JIT", None)
+    code = "import entryguide_probe as p; print(p.twice(2.0) + p.thrice(1.0))"
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+
+
+def test_a_cold_compile_is_announced_once_and_a_cached_one_is_silent(tmp_path):
+    # a module named like the package's: its kernels compile with entryguide's policy and its keyed cache
+    (tmp_path / "entryguide_probe.py").write_text(textwrap.dedent("""
+        from entryguide._jit import njit
+
+        @njit
+        def twice(x):
+            return 2.0 * x
+
+        @njit
+        def thrice(x):
+            return 3.0 * x
+        """))
+    cache = tmp_path / "cache"
+    cold = _run(tmp_path, cache)
+    assert cold.returncode == 0, cold.stderr
+    assert cold.stdout.strip() == "7.0"
+    notices = [l for l in cold.stderr.splitlines() if "compiling the kernels" in l]
+    assert len(notices) == 1, cold.stderr  # two kernels compiled, one line
+    assert str(cache / "entryguide") in notices[0]
+    warm = _run(tmp_path, cache)
+    assert warm.returncode == 0 and warm.stdout.strip() == "7.0"
+    assert "compiling" not in warm.stderr, warm.stderr
