@@ -232,7 +232,20 @@ numba.core.event.register("numba:compile", _NOTICE)
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 
 
-def njit(func=None, *, allocates: bool = False, inline: str = "never"):
+def _quiet_wraparound(f):
+    """``f`` run as plain Python with numpy's overflow warnings off: its uint64 arithmetic wraps around on
+    purpose (a hash), as the compiled code's does silently; the results are the same."""
+    import numpy as np
+
+    @functools.wraps(f)
+    def plain(*args):
+        with np.errstate(over="ignore"):
+            return f(*args)
+
+    return plain
+
+
+def njit(func=None, *, allocates: bool = False, inline: str = "never", wraps_around: bool = False):
     """Compile ``func`` with the project's numba policy (keyed cache, no fastmath, nogil, no refcounting).
 
     ``allocates=True`` for a kernel that creates arrays (it keeps numba's reference
@@ -240,6 +253,9 @@ def njit(func=None, *, allocates: bool = False, inline: str = "never"):
     ``inline="always"`` inlines the kernel into its callers in numba's IR: only for the
     small kernels of the right-hand side (a call passes every array as seven machine
     words; LLVM does not inline across numba's per-function modules).
+    ``wraps_around=True`` for a kernel whose unsigned integer arithmetic overflows on purpose
+    (the sensor-noise hash): with ``NUMBA_DISABLE_JIT=1`` it runs without numpy's overflow
+    warnings (compiled, nothing changes).
     """
     options = dict(cache=False, fastmath=False, nogil=True, error_model="numpy", inline=inline)
     if not allocates:
@@ -249,6 +265,8 @@ def njit(func=None, *, allocates: bool = False, inline: str = "never"):
         dispatcher = numba.njit(**options)(f)
         if isinstance(dispatcher, Dispatcher):  # not with NUMBA_DISABLE_JIT=1
             _attach_cache(dispatcher)
+        elif wraps_around:
+            return _quiet_wraparound(dispatcher)
         return dispatcher
 
     return compile_ if func is None else compile_(func)

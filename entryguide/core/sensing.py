@@ -24,7 +24,7 @@ MIX2 = np.uint64(0x94D049BB133111EB)
 TWO_POW_M53 = 1.0 / 9007199254740992.0
 
 
-@njit
+@njit(wraps_around=True)
 def splitmix64(x):
     """The SplitMix64 output function of a 64-bit integer (Steele, Lea & Flood 2014)."""
     z = x + GOLDEN
