@@ -9,22 +9,26 @@ the exceptions the command line reports as one line with exit code 2: every one 
 :class:`entryguide.Error` (:class:`~entryguide.ConfigError` for a value out of range,
 :class:`~entryguide.CampaignError` for a folder that cannot be used,
 :class:`~entryguide.OutputError` for one that cannot be written); their message names
-the argument (by its command-line option) and what is allowed.
+the argument (by its keyword; the command line's by its option) and what is allowed.
 
 Importing this module imports nothing heavy: numba, pandas and Dask load when a
 function needs them.
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
+import functools
 import math
 import os
+import re
 import warnings
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Sequence
 
-from entryguide.errors import CampaignError, ConfigError
+from entryguide.errors import CampaignError, ConfigError, OutputError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -37,6 +41,63 @@ __all__ = ["fly", "run_campaign", "open_campaign", "build_report", "analyse_sens
            "design_reference", "Campaign", "LawInfo"]
 
 PathLike = str | os.PathLike
+
+# ------------------------------------------------------- error names -----
+# The checks name the command line's options (the CLI prints their messages as they are); called from
+# Python, an error names the keyword argument instead (``density_factor``, not ``--density-factor``).
+# Command lines quoted in a message ("... with: entryguide montecarlo --resume --out DIR") keep their flags.
+
+#: command-line option -> keyword argument of the API
+KEYWORDS = {
+    "--law": "law", "--config": "config", "--bank-deg": "bank_deg", "--mass-factor": "mass_factor",
+    "--density-factor": "density_factor", "--cl-factor": "cl_factor", "--cd-factor": "cd_factor",
+    "--runs": "runs", "--seed": "seed", "--workers": "workers", "--out": "out", "--resume": "resume",
+    "--save-trajectories": "save_trajectories", "--backend": "backend", "--scheduler": "scheduler",
+    "--run": "run", "--from": "folder", "--fly-nominal": "fly_nominal",
+}
+_FLAG = re.compile(r"(?<![\w-])(--[a-z][a-z-]*)(?![\w-])")
+_FROM_CLI = contextvars.ContextVar("entryguide_from_cli", default=False)
+
+
+@contextlib.contextmanager
+def command_line_names():
+    """Within the block, errors keep the command line's option names (the CLI's commands run in it)."""
+    token = _FROM_CLI.set(True)
+    try:
+        yield
+    finally:
+        _FROM_CLI.reset(token)
+
+
+def _keyword_text(text: str, laws: bool = False) -> str:
+    """``text`` with the options named as keyword arguments, outside quoted command lines."""
+    head, sep, command = text.partition("entryguide ")  # a command line runs to the end of the message
+    head = _FLAG.sub(lambda m: KEYWORDS.get(m.group(1), m.group(1)), head)
+    return head + sep + command
+
+
+def _python_names(func):
+    """``func`` raising its errors with keyword-argument names, unless called from the command line."""
+    @functools.wraps(func)
+    def call(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except (ConfigError, CampaignError, OutputError) as exc:
+            if _FROM_CLI.get():
+                raise
+            text = str(exc)
+            renamed = _keyword_text(text)
+            if renamed == text:
+                raise
+            if isinstance(exc, ConfigError):
+                new = ConfigError(_keyword_text(exc.field), "", exc.where)
+                new.args = (renamed,)
+            elif isinstance(exc, OutputError):
+                new = OutputError(exc.errno, renamed)
+            else:
+                new = type(exc)(renamed)
+            raise new from None
+    return call
 
 
 # ------------------------------------------------------------------ laws -----
@@ -135,6 +196,7 @@ def _factors(mass, density, cl, cd) -> "Factors":
     return Factors(**values)
 
 
+@_python_names
 def fly(law: str | None = None, *, config: "PathLike | Config | None" = None, mass_factor: float = 1.0,
         density_factor: float = 1.0, cl_factor: float = 1.0, cd_factor: float = 1.0, bank_deg: float | None = None,
         trajectory: bool = False) -> "Flight":
@@ -201,6 +263,7 @@ def fly(law: str | None = None, *, config: "PathLike | Config | None" = None, ma
     return fly_entry(setup, law, factors, bank_deg, record_step_s=setup.numerics.record_step_s if trajectory else None)
 
 
+@_python_names
 def design_reference(config: "PathLike | Config | None" = None) -> "Reference":
     """Design the reference drag profile the laws track (what ``entryguide reference`` exports).
 
@@ -298,8 +361,9 @@ class Campaign:
 
     def _finished(self) -> None:
         if not self.complete:
-            raise CampaignError(f"{self.folder}: the campaign is not finished; complete it with: "
-                                f"entryguide montecarlo --resume --out {self.folder}")
+            from entryguide.campaign import unfinished_hint
+
+            raise CampaignError(f"{self.folder}: the campaign is not finished; {unfinished_hint(self.folder)}")
 
     @cached_property
     def runs(self) -> "pd.DataFrame":
@@ -342,11 +406,16 @@ class Campaign:
         start = (run // size) * size
         path = part_path(self.folder, law, start, min(start + size, self.n_runs))
         if not path.exists():
-            raise CampaignError(f"--run: run {run} of {law} is not flown yet ({path} missing); fly it with: "
-                                f"entryguide montecarlo --resume --out {self.folder}")
+            from entryguide.campaign import lock_holder
+
+            holder = lock_holder(self.folder)
+            how = (f"the campaign is being flown by another entryguide process ({holder}); wait for it to end"
+                   if holder is not None else f"fly it with: entryguide montecarlo --resume --out {self.folder}")
+            raise CampaignError(f"--run: run {run} of {law} is not flown yet ({path} missing); {how}")
         rows = read_campaign_file(path, resume_hint(self.folder).replace("rebuild", "re-fly"))
         return law, rows[rows["run"] == run]
 
+    @_python_names
     def stored_run(self, run: int, law: str | None = None) -> dict:
         """The stored row of run ``run`` of ``law`` (default: the first law), as a dict.
 
@@ -354,6 +423,7 @@ class Campaign:
         """
         return self._row(run, law)[1].iloc[0].to_dict()
 
+    @_python_names
     def refly(self, run: int, law: str | None = None, trajectory: bool = False) -> "Flight":
         """Fly run ``run`` of ``law`` (default: the first law) again, exactly as the campaign flew it.
 
@@ -370,6 +440,7 @@ class Campaign:
         return fly_entry(setup, law, record_step_s=setup.numerics.record_step_s if trajectory else None,
                          draws=row[draw_columns(row)], model=DispersionModel.of(self.config))
 
+    @_python_names
     def trajectory(self, run: int, law: str | None = None) -> "pd.DataFrame":
         """The saved time history of run ``run`` of ``law`` (a campaign flown with ``save_trajectories``).
 
@@ -393,6 +464,7 @@ class Campaign:
         return describe(self._record)
 
 
+@_python_names
 def open_campaign(folder: PathLike) -> Campaign:
     """Open a campaign folder made by :func:`run_campaign` (or ``entryguide montecarlo``).
 
@@ -433,6 +505,7 @@ def _default_command(**kw) -> str:
     return f"python: entryguide.run_campaign({args})"
 
 
+@_python_names
 def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | None" = None, runs: int | None = None,
                  laws: str | Sequence[str] | None = None, seed: int | None = None, save_trajectories: bool = False,
                  resume: bool = False, backend: str = "local", workers: int | None = None,
@@ -599,6 +672,7 @@ def _flatten(tree: dict, prefix: str = "") -> dict:
     return out
 
 
+@_python_names
 def build_report(folder: PathLike, *, fly_nominal: bool = False, log: Callable[[str], None] | None = None,
                  _command: str = "") -> Path:
     """Write the comparison report of a finished campaign folder; no run is flown.
@@ -658,6 +732,7 @@ def build_report(folder: PathLike, *, fly_nominal: bool = False, log: Callable[[
         return write_report(folder, command, STUDIES)
 
 
+@_python_names
 def analyse_sensitivity(folder: PathLike) -> "pd.DataFrame":
     """Which dispersion drives which miss, for every law of a finished campaign folder.
 

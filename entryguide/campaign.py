@@ -17,6 +17,7 @@ number of workers, and a resumed campaign equals an uninterrupted one.
 """
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -236,11 +237,14 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
     path = folder / LOCK_FILE
     try:
         fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
-    except OSError:
+    except OSError as first:
         try:  # a read-only folder can still be locked for reading
             fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
         except OSError as exc:
-            raise OutputError(exc.errno, f"cannot lock {folder}: {exc.strerror or exc}") from None
+            # no lock file to read: the first refusal (read-only file system, no permission) is the cause
+            cause = first if exc.errno == errno.ENOENT else exc
+            option = "--out: " if create else ""
+            raise OutputError(cause.errno, f"{option}cannot write into {folder}: {cause.strerror or cause}") from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
@@ -264,6 +268,37 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
     finally:
         del _LOCKS[key]
         os.close(fd)
+
+
+def lock_holder(folder: str | Path) -> str | None:
+    """What holds ``folder``'s lock (the holder's pid and command) while another process flies it; None when
+    no process does (nothing is created or written)."""
+    import fcntl
+
+    path = Path(folder) / LOCK_FILE
+    if os.path.realpath(folder) in _LOCKS:
+        return None
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except OSError:
+        return os.pread(fd, 300, 0).decode("utf-8", "replace").strip() or "starting"
+    else:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
+def unfinished_hint(folder: Path) -> str:
+    """How to finish the campaign in ``folder``: wait for the process flying it, else resume it."""
+    holder = lock_holder(folder)
+    if holder is not None:
+        return f"it is being flown by another entryguide process ({holder}); wait for it to end"
+    return f"complete it with: entryguide montecarlo --resume --out {folder}"
 
 
 def prepare_folder(folder: Path, plan: Plan, resume: bool) -> Plan:
@@ -497,8 +532,26 @@ def read_campaign_file(path: Path, fix: str, columns: list[str] | None = None, a
     except FileNotFoundError:
         raise CampaignError(f"{path} is missing; {fix}") from None
     except (OSError, ValueError, pa.ArrowException) as exc:  # truncated, corrupted, not parquet / JSON
-        detail = " ".join(str(exc).split())[:80] or type(exc).__name__
-        raise CampaignError(f"{path} is damaged ({detail}); {fix}") from None
+        raise CampaignError(f"{path} is damaged ({damage_detail(exc)}); {fix}") from None
+
+
+#: a reader's complaint about a damaged file is quoted up to this many characters, whole sentences only
+MAX_DETAIL_CHARS = 160
+
+
+def damage_detail(exc: Exception) -> str:
+    """What a reader said of a damaged file, in whole sentences: its first ones up to MAX_DETAIL_CHARS
+    (a first sentence longer than that ends at a word, marked "..."), without pyarrow's
+    "Could not open Parquet input source '<Buffer>': " preamble."""
+    import re
+
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    text = re.sub(r"^Could not open Parquet input source '[^']*': ", "", text)
+    if len(text) <= MAX_DETAIL_CHARS:
+        return text
+    head = text[:MAX_DETAIL_CHARS]
+    end = max(head.rfind(". "), head.rfind("! "), head.rfind("? "))
+    return head[:end + 1] if end > 0 else head.rsplit(" ", 1)[0] + " ..."
 
 
 def resume_hint(folder: Path) -> str:
@@ -528,8 +581,7 @@ def check_finished(folder: Path) -> dict:
     path = Path(folder) / MANIFEST_FILE
     manifest = read_campaign_file(path, resume_hint(folder)) if path.exists() else {}
     if not (isinstance(manifest, dict) and manifest.get("complete")):
-        raise CampaignError(f"{folder}: the campaign is not finished; complete it with: "
-                            f"entryguide montecarlo --resume --out {folder}")
+        raise CampaignError(f"{folder}: the campaign is not finished; {unfinished_hint(Path(folder))}")
     return manifest
 
 

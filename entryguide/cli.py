@@ -67,12 +67,14 @@ def _guard(debug: bool):
     """Context: expected errors (entryguide.Error) become 'error: ...' on stderr and exit code 2."""
     from contextlib import contextmanager
 
+    from entryguide.api import command_line_names
     from entryguide.errors import Error
 
     @contextmanager
     def guard():
         try:
-            yield
+            with command_line_names():  # the API's errors name this command line's options
+                yield
         except Error as exc:
             _fail(exc, debug)
         except OSError as exc:  # a path the user gave that the system refuses (too long, no permission, ...)
@@ -190,7 +192,7 @@ def _run_campaign(interrupt_code: int = 130, **kwargs):
     try:
         return entryguide.run_campaign(log=typer.echo, _command=_command_line(), **kwargs)
     except CampaignInterrupted as exc:
-        typer.echo(str(exc))
+        typer.echo(str(exc), err=True)  # a message, not a result: stdout keeps only what the command produces
         raise typer.Exit(interrupt_code)
 
 

@@ -64,13 +64,13 @@ def test_fly_reads_a_config_file(tmp_path):
     assert a.terminal["downrange_km"] != b.terminal["downrange_km"]  # another observer, another flight
 
 
-@pytest.mark.parametrize("kwargs,field", [
-    ({"mass_factor": -1.0}, "--mass-factor"),
-    ({"cd_factor": 0.0}, "--cd-factor"),
-    ({"law": "nope"}, "--law"),
-    ({"law": "nussbaum", "bank_deg": 20.0}, "--bank-deg"),
-    ({"law": "open-loop", "bank_deg": 200.0}, "--bank-deg"),
-    ({"config": 3}, "--config"),
+@pytest.mark.parametrize("kwargs,field", [  # named by the keyword argument (the command line: by its option)
+    ({"mass_factor": -1.0}, "mass_factor"),
+    ({"cd_factor": 0.0}, "cd_factor"),
+    ({"law": "nope"}, "law"),
+    ({"law": "nussbaum", "bank_deg": 20.0}, "bank_deg"),
+    ({"law": "open-loop", "bank_deg": 200.0}, "bank_deg"),
+    ({"config": 3}, "config"),
 ])
 def test_fly_raises_the_clis_clean_errors(kwargs, field):
     with pytest.raises(entryguide.ConfigError, match=f"^{field}") as info:
@@ -125,19 +125,19 @@ def test_saved_trajectory_equals_a_reflown_one_at_common_times(saved):
 
 def test_campaign_errors_are_clean(saved, tmp_path):
     campaign, _ = saved
-    with pytest.raises(entryguide.ConfigError, match="^--run: must be in \\[0, 11\\]"):
+    with pytest.raises(entryguide.ConfigError, match="^run: must be in \\[0, 11\\]"):
         campaign.refly(12)
-    with pytest.raises(entryguide.ConfigError, match="^--law: 'open-loop' was not flown"):
+    with pytest.raises(entryguide.ConfigError, match="^law: 'open-loop' was not flown"):
         campaign.refly(1, "open-loop")
     with pytest.raises(entryguide.CampaignError, match="already holds a campaign"):
         entryguide.run_campaign(campaign.folder, runs=12)
     with pytest.raises(entryguide.CampaignError, match="no such campaign folder"):
         entryguide.open_campaign(tmp_path / "nothing")
-    with pytest.raises(entryguide.ConfigError, match="^--resume: needs --out"):
+    with pytest.raises(entryguide.ConfigError, match="^resume: needs out"):
         entryguide.run_campaign(resume=True)
-    with pytest.raises(entryguide.CampaignError, match="--runs gives montecarlo.runs = 13, the campaign has 12"):
+    with pytest.raises(entryguide.CampaignError, match="^resume: runs gives montecarlo.runs = 13, the campaign has 12"):
         entryguide.run_campaign(campaign.folder, runs=13, resume=True)
-    with pytest.raises(entryguide.ConfigError, match="^--backend: must be one of local, dask"):
+    with pytest.raises(entryguide.ConfigError, match="^backend: must be one of local, dask"):
         entryguide.run_campaign(tmp_path / "x", backend="mpi")
     assert not (tmp_path / "x").exists()
 
