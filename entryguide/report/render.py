@@ -94,7 +94,7 @@ def to_html(blocks: list[Block], folder: Path) -> str:
            "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;"
            "text-align:left;vertical-align:top}th{background:#eee}td.num,th.num{text-align:right}td.num{white-space:nowrap}"
            "img{max-width:100%}pre{background:#f4f4f4;padding:8px;overflow-x:auto}figcaption{font-style:italic}"
-           "nav ol{columns:2}")
+           "td:first-child{min-width:9em}nav ol{columns:2}")
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>entryguide comparison report</title>"
              f"<style>{css}</style></head><body>"]
     contents = _contents(blocks)
