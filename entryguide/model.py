@@ -26,12 +26,17 @@ FACTOR_NAMES = ("mass", "density", "cl", "cd")
 
 @dataclass(frozen=True)
 class Planet:
-    """Spherical, non-rotating planet with an exponential atmosphere (Eq. 7-8); defaults: Mars."""
+    """Spherical planet with an exponential atmosphere (Eq. 7-8), non-rotating by default (the paper); defaults: Mars."""
 
     radius_km: float = spec(3397.0, 1.0, 1e6, "km", lo_open=True, doc="reference radius r0")
     mu_m3s2: float = spec(4.2828e13, 0.0, INF, "m^3/s^2", lo_open=True, doc="gravitational parameter")
     density_ref_kgm3: float = spec(0.0158, 0.0, 1e3, "kg/m^3", lo_open=True, doc="density rho0 at r0")
     scale_height_m: float = spec(9354.5, 100.0, 1e6, "m", doc="density scale height hs")
+    rotation_rad_s: float = spec(0.0, 0.0, 1e-2, "rad/s", doc="rotation rate Omega (0: non-rotating, the paper; "
+                                 "Mars 7.0882e-5, sidereal day 88,642.7 s, NASA Mars Fact Sheet)")
+    heating_constant: float = spec(1.9027e-4, 0.0, 1.0, "kg^0.5/m", lo_open=True,
+                                   doc="Sutton-Graves constant k of q = k sqrt(rho / r_n) V^3: 1.9027e-4 for Mars' CO2 "
+                                       "atmosphere (Earth 1.7415e-4; Sutton & Graves, NASA TR R-376, 1971)")
 
 
 @dataclass(frozen=True)
@@ -40,6 +45,9 @@ class Vehicle:
 
     ballistic_coefficient_kgm2: float = spec(115.0, 0.0, 1e5, "kg/m^2", lo_open=True, doc="m / (C_D S)")
     lift_to_drag: float = spec(0.18, 0.0, 5.0, "-", lo_open=True, doc="L/D")
+    nose_radius_m: float = spec(1.125, 0.0, 100.0, "m", lo_open=True,
+                                doc="nose radius r_n of the stagnation-point heating (MSL's 4.5 m 70-deg sphere-cone: "
+                                    "1.125 m, Edquist et al., AIAA 2009-4075)")
 
 
 @dataclass(frozen=True)
@@ -364,6 +372,12 @@ class Config:
                      self.sensors))
 
 
+def cos_bank_max(setup: Setup) -> float:
+    """The loop's limit on |cos(sigma)|: cos(min bank) with reversals (|bank| in [min, 180 - min] deg), else 1."""
+    la = setup.lateral
+    return math.cos(math.radians(la.min_bank_deg)) if la.reversals else 1.0
+
+
 def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), params=None,
                      ref_dt: float = 1.0) -> np.ndarray:
     """The kernels' SI parameter vector for ``law`` flown by ``setup`` against plant ``factors``.
@@ -377,6 +391,9 @@ def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), param
     p[ly.P_MU] = pl.mu_m3s2
     p[ly.P_RHO0] = pl.density_ref_kgm3
     p[ly.P_HS] = pl.scale_height_m
+    p[ly.P_OMEGA] = pl.rotation_rad_s
+    p[ly.P_NOSE_RADIUS] = ve.nose_radius_m
+    p[ly.P_HEATING_K] = pl.heating_constant
     p[ly.P_BALLISTIC] = ve.ballistic_coefficient_kgm2
     p[ly.P_LOD] = ve.lift_to_drag
     p[ly.P_MASS_FACTOR] = factors.mass
@@ -409,7 +426,7 @@ def parameter_vector(setup: Setup, law: str, factors: Factors = Factors(), param
     p[ly.P_LAT_DB_MIN] = la.deadband_min_km / pl.radius_km
     p[ly.P_LAT_V_SAT] = math.sqrt(pl.mu_m3s2 / (pl.radius_km * 1e3))  # circular speed at r0
     p[ly.P_LAT_ENABLE_DRAG] = la.enable_drag_ms2
-    p[ly.P_COS_BANK_MAX] = math.cos(math.radians(la.min_bank_deg)) if la.reversals else 1.0
+    p[ly.P_COS_BANK_MAX] = cos_bank_max(setup)
     p[ly.P_TARGET_LON] = math.radians(ta.longitude_deg)
     p[ly.P_TARGET_LAT] = math.radians(ta.latitude_deg)
     get(law).pack(setup, p, params)

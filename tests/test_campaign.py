@@ -70,10 +70,19 @@ def test_latin_hypercube_has_one_draw_per_stratum():
     assert (seeds == 5).all()
 
 
-def test_sobol_draws_are_reproducible_and_in_range():
-    a, _ = _unit_draws(MonteCarlo(runs=100, seed=6, sampling="sobol"), 4)
-    b, _ = _unit_draws(MonteCarlo(runs=100, seed=6, sampling="sobol"), 4)
-    assert np.array_equal(a, b) and a.min() > 0 and a.max() < 1
+def test_sobol_draws_are_a_balanced_net_in_range():
+    """Oracle: the defining property of a (scrambled) Sobol design, not a second draw.  Its first 64 points
+    put exactly one point in each 1/64 stratum of every dimension, and the first two dimensions form a
+    (0, 6, 2)-net: one point in each of the 8 x 8 boxes.  A seed changes the design (the pinned draws are in
+    tests/test_golden.py)."""
+    a, seeds = _unit_draws(MonteCarlo(runs=64, seed=6, sampling="sobol"), 4)
+    assert a.shape == (64, 4) and a.min() > 0 and a.max() < 1 and (seeds == 6).all()
+    for j in range(4):
+        assert sorted(np.floor(a[:, j] * 64).astype(int)) == list(range(64)), j
+    boxes = np.floor(a[:, 0] * 8).astype(int) * 8 + np.floor(a[:, 1] * 8).astype(int)
+    assert sorted(boxes) == list(range(64))
+    other, _ = _unit_draws(MonteCarlo(runs=64, seed=7, sampling="sobol"), 4)
+    assert not np.allclose(a, other)
 
 
 def test_per_run_seed_reproduces_the_draw_and_does_not_depend_on_run_count():
@@ -88,9 +97,9 @@ def test_per_run_seed_reproduces_the_draw_and_does_not_depend_on_run_count():
 # ---------------------------------------------------------------- execution --
 
 @pytest.fixture(scope="module")
-def baseline(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("base")
-    return _run(folder, "c", small_config(), workers=1)
+def baseline(default_campaign):
+    """The default 40-run campaign (tests/conftest.py: small_config() flown by one worker, once per session)."""
+    return default_campaign
 
 
 def test_laws_fly_the_same_draws(baseline):
@@ -109,29 +118,17 @@ def test_results_identical_whatever_the_worker_count(tmp_path, baseline):
     pd.testing.assert_frame_equal(baseline.summary, two.summary)
 
 
-# the 40-run default campaign (seed 20190425), pinned: law -> quantity -> (mean, std)
-SUMMARY_GOLDEN = {
-    "nussbaum": {"downrange_error_km": (0.939208298968498, 15.186856594844011),
-                 "altitude_error_km": (-0.9054344805292089, 1.943606121141471),
-                 "downrange_excess_km": (10.851646752233535, 10.312961672589356),
-                 "altitude_residual_km": (-0.03222347583619311, 0.07933923970934363)},
-    "hgogl": {"downrange_error_km": (2.739762989665098, 23.671406751638376),
-              "altitude_error_km": (-0.945216254493846, 1.3503765059599184),
-              "downrange_excess_km": (17.00054751542737, 16.321201136655983),
-              "altitude_residual_km": (-0.07200524980083017, 0.6507596698061617)},
-}
-
-
 def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
     """summary.csv against the statistics written again from their definitions, the bound columns
-    against their definitions, and a few pinned values (so a change of physics or statistics fails)."""
+    against their definitions (its pinned values are in tests/test_golden.py)."""
     folder = baseline.folder
     runs = read_parquet(folder / "runs.parquet")
     required = {"law", "run", "seed", *FACTORS, "status", "t_final_s", "h_final_km", "downrange_km",
                 "downrange_error_km", "altitude_error_km", "crossrange_km", "saturation_time_s",
                 "max_abs_drag_error_ms2", "altitude_floor_km", "downrange_lift_up_km", "lift_up_status",
                 "downrange_lift_down_km", "lift_down_status", "downrange_bound_km", "downrange_excess_km",
-                "altitude_residual_km"}
+                "altitude_residual_km", "downrange_loop_bound_km", "downrange_loop_excess_km", "range_to_target_km",
+                "crossrange_to_target_km"}
     assert required <= set(runs.columns)
     assert len(runs) == 80 and not runs.duplicated(["law", "run"]).any()
     # bound columns from their definitions (entryguide.bounds), and the same for both laws (one per draw)
@@ -141,7 +138,7 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
     up, down = runs["downrange_lift_up_km"], runs["downrange_lift_down_km"]
     bound = np.where(up < 723.32, up - 723.32, np.where(down > 723.32, down - 723.32, 0.0))
     np.testing.assert_array_equal(runs["downrange_bound_km"], bound)
-    assert sorted(runs.loc[runs["downrange_bound_km"] != 0, "run"]) == [34, 34]  # 6.9 km short even lift up
+    assert (runs["downrange_bound_km"] != 0).any()  # some draw is short even lift up (run 34: tests/test_golden.py)
     assert (runs["downrange_km"] < runs["downrange_lift_up_km"]).all()  # no flown law goes farther than lift up
     np.testing.assert_allclose(runs["downrange_excess_km"],
                                runs["downrange_error_km"].abs() - runs["downrange_bound_km"].abs(), rtol=0, atol=1e-12)
@@ -154,7 +151,10 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
     assert set(summary["quantity"]) == {"downrange_error_km", "altitude_error_km", "abs_downrange_error_km",
                                         "abs_altitude_error_km", "downrange_excess_km", "altitude_residual_km",
                                         "downrange_bound_km", "altitude_floor_km", "crossrange_km",
-                                        "abs_crossrange_km", "reversals"}
+                                        "abs_crossrange_km", "reversals", "downrange_loop_excess_km",
+                                        "downrange_loop_bound_km", "range_to_target_km", "abs_range_to_target_km",
+                                        "peak_decel_g", "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2",
+                                        "heat_load_jcm2"}
     for _, row in summary.iterrows():
         ok = runs[(runs["law"] == row["law"]) & (runs["status"] == "ok")]
         q = row["quantity"]
@@ -162,15 +162,15 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
         for key, value in statistics(values).items():
             assert row[key] == pytest.approx(value, rel=1e-12, abs=1e-12), (q, key)
         assert row["n_ok"] == len(ok)
-        assert row["unreachable_share"] == pytest.approx(1 / 40, abs=1e-15)
-        if q in SUMMARY_GOLDEN[row["law"]]:
-            mean, std = SUMMARY_GOLDEN[row["law"]][q]
-            assert row["mean"] == pytest.approx(mean, abs=1e-9) and row["std"] == pytest.approx(std, abs=1e-9), q
+        draws = runs[runs["law"] == row["law"]]
+        assert row["unreachable_share"] == pytest.approx((draws["downrange_bound_km"] != 0).mean(), abs=1e-15)
     manifest = (folder / "manifest.json").read_text()
     for key in ("entryguide_version", "root_seed", "workers", "wall_time_s", "runs_per_s", "config"):
         assert f'"{key}"' in manifest
     md = (folder / "summary.md").read_text()
-    assert "| Minimum |" in md and "## What bounds the miss" in md and "| nussbaum | 8.7798 |" in md
+    assert "| Minimum |" in md and "## What bounds the miss" in md
+    excess = statistics(runs[(runs["law"] == "nussbaum") & (runs["status"] == "ok")]["downrange_excess_km"])
+    assert f"| nussbaum | {excess['median']:.4f} |" in md
 
 
 def test_existing_campaign_folder_is_refused_without_resume(baseline):
@@ -214,9 +214,9 @@ def _cli(*args, env=None):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kill_after_parts", [1, 7, 19])
-def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, kill_after_parts):
+def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, kill_after_parts, uninterrupted):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[montecarlo]\nruns = 600\nchunk_size = 20\n")
+    cfg.write_text("[montecarlo]\nruns = 200\nchunk_size = 10\n")
     out = tmp_path / "killed"
     proc = subprocess.Popen(_cli("montecarlo", "--config", str(cfg), "--out", str(out), "--workers", "2",
                                  "--no-progress"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -232,14 +232,12 @@ def test_sigkill_of_whole_campaign_then_resume_equals_uninterrupted(tmp_path, ki
     done = subprocess.run(_cli("montecarlo", "--resume", "--out", str(out), "--no-progress"), capture_output=True,
                           text=True)
     assert done.returncode == 0, done.stderr
-    ref = subprocess.run(_cli("montecarlo", "--config", str(cfg), "--out", str(tmp_path / "ref"), "--workers", "1",
-                              "--no-progress"), capture_output=True, text=True)
-    assert ref.returncode == 0, ref.stderr
+    ref = uninterrupted(200, 10).folder  # flown once per session (conftest), shared by the three kill points
     a = read_parquet(out / "runs.parquet")
-    b = read_parquet(tmp_path / "ref" / "runs.parquet")
-    assert len(a) == 1200 and not a.duplicated(["law", "run"]).any()
+    b = read_parquet(ref / "runs.parquet")
+    assert len(a) == 400 and not a.duplicated(["law", "run"]).any()
     pd.testing.assert_frame_equal(a, b)
-    assert (out / "summary.csv").read_text() == (tmp_path / "ref" / "summary.csv").read_text()
+    assert (out / "summary.csv").read_text() == (ref / "summary.csv").read_text()
 
 
 def test_saved_trajectories_are_a_partitioned_dataset(tmp_path):

@@ -17,7 +17,17 @@ from entryguide.extras import IDEAL_LOOP, flight_like
 from entryguide.io import dumps_toml
 from entryguide.model import FACTOR_NAMES, Setup
 from entryguide.report.render import Block, fmt
-from entryguide.stats import QUANTITIES, STATISTICS, law_heading
+from entryguide.stats import (
+    ABS_QUANTITIES,
+    CI_LEVEL,
+    LOAD_QUANTITIES,
+    QUANTITIES,
+    STATISTICS,
+    TAIL_LABELS,
+    TAIL_PERCENTILES,
+    interval_text,
+    law_heading,
+)
 from entryguide.variants import load_variants, same_runs
 
 
@@ -28,7 +38,7 @@ def law_parameters_text(setup: Setup, law: str) -> str:
     spec = registry.get(law)
     values = spec.resolved(setup)
     units = {p.name: p.unit for p in spec.law.parameters}
-    text = ", ".join(f"{k} {v:.6g}" for k, v in values.items() if k in units)
+    text = ", ".join(f"{k} {v}" if isinstance(v, str) else f"{k} {v:.6g}" for k, v in values.items() if k in units)
     return (text or "no parameters") + (" (an idealisation)" if spec.idealised else "")
 
 
@@ -104,6 +114,17 @@ def table3_blocks(summary: pd.DataFrame, laws: list[str], published=(), ) -> lis
                     rows.append([f"{law} ({label})", "as printed"] + [str(paper[k]) if k in paper else "-" for k in keys])
         b.append(Block("p", f"**{QUANTITIES[q]}**"))
         b.append(Block("table", rows=rows))
+    b.append(Block("p", f"**Tails of the absolute errors**, with {CI_LEVEL * 100:.0f} % order-statistic confidence "
+                        "intervals (distribution-free): an end *above the sample* means these runs do not pin the "
+                        "percentile on that side. The 0.135th and 99.865th percentiles are a normal's 3-sigma points; "
+                        "1000 runs expect 1.35 values above the 99.865th, so its upper end stays open."))
+    rows = [["Law", "error"] + [f"{TAIL_LABELS[k]} [CI]" for k in TAIL_PERCENTILES]]
+    for law in laws:
+        for q, label in ABS_QUANTITIES.items():
+            row = summary_row(summary, law, q)
+            rows.append([law_heading(law), label] + [f"{fmt(row[k])} {interval_text(row[f'{k}_ci_low'], row[f'{k}_ci_high'])}"
+                                                     for k in TAIL_PERCENTILES])
+    b.append(Block("table", rows=rows))
     return b
 
 
@@ -161,7 +182,8 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
                         "C_D and mass factors). *Downrange bound*: the same dispersed vehicle flown at constant bank 0 "
                         "(full lift up) and 180 deg (full lift down) from entry brackets the downrange it can reach at "
                         "V_f; a target outside the bracket leaves a shortfall (or overshoot) that no bank history "
-                        "removes. Two open-loop flights per draw, flown once and shared by every law."))
+                        "removes. Two open-loop flights per draw in the paper's ideal loop (bank exactly 0 and 180 deg; "
+                        "full lift up is the range maximum within 12 m), flown once and shared by every law."))
     b.append(Block("p", f"On these {fx['n_draws']} draws the floor alone has a standard deviation of "
                         f"{fx['floor_std_km']:.2f} km (from {fx['floor_min_km']:+.2f} to {fx['floor_max_km']:+.2f} km). "
                         + (f"{fx['n_unreachable']} draw{'' if fx['n_unreachable'] == 1 else 's'} "
@@ -180,6 +202,7 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
                      fmt(lf["residual_std_km"], 3), fmt(lf["excess_median_km"], 2), fmt(lf["excess_p90_km"], 2),
                      fmt(lf["excess_p99_km"], 2), f"{fx['unreachable_share'] * 100:.1f} %"])
     b.append(Block("table", rows=rows))
+    b.extend(loop_bound_blocks(runs, laws))
     text = []
     for law in laws:
         lf = fx["laws"][law]
@@ -192,6 +215,28 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
         if name in ("fig9_bounds.png", "fig10_excess.png"):
             b.append(Block("figure", caption, path=name))
     return b
+
+
+def loop_bound_blocks(runs: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """When the campaign's loop is not the ideal one: its own bound (the lift extremes flown through its clamp,
+    actuator and reversals) and each law's miss beyond it; nothing when both bounds are the same."""
+    if "downrange_loop_bound_km" not in runs.columns:
+        return []
+    draws = runs.drop_duplicates("run")
+    loop, physical = draws["downrange_loop_bound_km"].to_numpy(), draws["downrange_bound_km"].to_numpy()
+    if np.array_equal(loop, physical):
+        return []
+    parts = []
+    for law in laws:
+        ok = runs[(runs["law"] == law) & (runs["status"] == "ok")]
+        ex = ok["downrange_loop_excess_km"].to_numpy()
+        parts.append(f"`{law}` median {fmt(float(np.median(ex)) if len(ex) else math.nan, 2)}, p99 "
+                     f"{fmt(float(np.percentile(ex, 99)) if len(ex) else math.nan, 2)} km")
+    return [Block("p", f"The same two flights in this campaign's loop (its guidance cycle, actuator, reversals and "
+                       f"minimum-bank clamp) give the loop bound (`downrange_loop_bound_km`): {int(np.sum(loop != 0.0))} "
+                       f"draws cannot reach the target through this loop, against {int(np.sum(physical != 0.0))} "
+                       "physically. The miss beyond the loop bound (what a better law in this loop could have "
+                       "removed): " + "; ".join(parts) + ".")]
 
 
 def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
@@ -289,5 +334,27 @@ def sensitivity_blocks(config, runs: pd.DataFrame, laws: list[str]) -> list[Bloc
                                  for r in sub.itertuples())
                 method = f"SRC (linear R^2 {fmt(r2, 2)}), eta^2"
             rows.append([law_heading(law), output, method, text])
+    b.append(Block("table", rows=rows))
+    return b
+
+
+def loads_blocks(summary: pd.DataFrame, laws: list[str], setup: Setup) -> list[Block]:
+    """Loads and heating per law: peak deceleration, dynamic pressure, heat rate and heat load, with their tails."""
+    if "peak_decel_g" not in set(summary["quantity"]):
+        return []
+    b = [Block("h2", "Loads and heating")]
+    b.append(Block("p", "Over the flight of every run with status `ok` (values at the RK4 step ends): the peak sensed "
+                        "deceleration sqrt(D^2 + L^2) in Earth g (9.80665 m/s^2), the peak dynamic pressure, the peak "
+                        "stagnation-point convective heat rate of Sutton & Graves (1971), q = k sqrt(rho / r_n) V^3 "
+                        f"with k = {setup.planet.heating_constant:g} kg^0.5/m and nose radius "
+                        f"{setup.vehicle.nose_radius_m:g} m, and its integral, the heat load. The 99.865th percentile "
+                        "is the 3-sigma high a review reads; its interval says whether these runs pin it."))
+    rows = [["Law", "quantity", "median", "99th percentile", "99.865th percentile [95 % CI]", "maximum"]]
+    for law in laws:
+        for q, label in LOAD_QUANTITIES.items():
+            r = summary_row(summary, law, q)
+            rows.append([law_heading(law), label, fmt(r["median"], 3), fmt(r["p99"], 3),
+                         f"{fmt(r['p99865'], 3)} {interval_text(r['p99865_ci_low'], r['p99865_ci_high'], 3)}",
+                         fmt(r["max"], 3)])
     b.append(Block("table", rows=rows))
     return b
