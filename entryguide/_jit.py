@@ -46,6 +46,7 @@ import warnings
 from pathlib import Path
 
 import numba
+import numba.core.event
 from numba.core import caching
 from numba.core.dispatcher import Dispatcher
 from numba.core.errors import NumbaExperimentalFeatureWarning
@@ -188,12 +189,63 @@ def _attach_cache(dispatcher) -> None:
                           RuntimeWarning, stacklevel=3)
 
 
+# ------------------------------------------------------- the compile notice ----
+# A cold compile takes about a minute; numba says nothing meanwhile.  numba announces every
+# compile that its cache could not serve ("numba:compile", never for a cache hit): the first
+# one of an entryguide kernel prints one line on stderr, once per process.
+
+COMPILE_NOTICE = "entryguide: compiling the kernels once (about a minute); the machine code is cached in {folder}"
+COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about a minute; no writable cache folder, so this "
+                           "happens on every run)")
+
+
+class _CompileNotice(numba.core.event.Listener):
+    def __init__(self):
+        self.said = False
+
+    def on_start(self, event):
+        if self.said:
+            return
+        dispatcher = (event.data or {}).get("dispatcher")
+        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+        if not module.startswith("entryguide"):
+            return
+        self.said = True
+        cached = getattr(dispatcher, "_cache", None)
+        text = (COMPILE_NOTICE.format(folder=cache_dir()) if isinstance(cached, _KeyedFunctionCache)
+                else COMPILE_NOTICE_NO_CACHE)
+        try:
+            print(text, file=sys.stderr, flush=True)
+        except (OSError, ValueError):  # no stderr (closed): compile in silence
+            pass
+
+    def on_end(self, event):
+        pass
+
+
+_NOTICE = _CompileNotice()
+numba.core.event.register("numba:compile", _NOTICE)
+
+
 # the law registry (entryguide.core.laws) iterates over a tuple of compiled functions with
 # literal_unroll; numba flags that use of first-class functions as experimental
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 
 
-def njit(func=None, *, allocates: bool = False, inline: str = "never"):
+def _quiet_wraparound(f):
+    """``f`` run as plain Python with numpy's overflow warnings off: its uint64 arithmetic wraps around on
+    purpose (a hash), as the compiled code's does silently; the results are the same."""
+    import numpy as np
+
+    @functools.wraps(f)
+    def plain(*args):
+        with np.errstate(over="ignore"):
+            return f(*args)
+
+    return plain
+
+
+def njit(func=None, *, allocates: bool = False, inline: str = "never", wraps_around: bool = False):
     """Compile ``func`` with the project's numba policy (keyed cache, no fastmath, nogil, no refcounting).
 
     ``allocates=True`` for a kernel that creates arrays (it keeps numba's reference
@@ -201,6 +253,9 @@ def njit(func=None, *, allocates: bool = False, inline: str = "never"):
     ``inline="always"`` inlines the kernel into its callers in numba's IR: only for the
     small kernels of the right-hand side (a call passes every array as seven machine
     words; LLVM does not inline across numba's per-function modules).
+    ``wraps_around=True`` for a kernel whose unsigned integer arithmetic overflows on purpose
+    (the sensor-noise hash): with ``NUMBA_DISABLE_JIT=1`` it runs without numpy's overflow
+    warnings (compiled, nothing changes).
     """
     options = dict(cache=False, fastmath=False, nogil=True, error_model="numpy", inline=inline)
     if not allocates:
@@ -210,6 +265,8 @@ def njit(func=None, *, allocates: bool = False, inline: str = "never"):
         dispatcher = numba.njit(**options)(f)
         if isinstance(dispatcher, Dispatcher):  # not with NUMBA_DISABLE_JIT=1
             _attach_cache(dispatcher)
+        elif wraps_around:
+            return _quiet_wraparound(dispatcher)
         return dispatcher
 
     return compile_ if func is None else compile_(func)

@@ -67,12 +67,14 @@ def _guard(debug: bool):
     """Context: expected errors (entryguide.Error) become 'error: ...' on stderr and exit code 2."""
     from contextlib import contextmanager
 
+    from entryguide.api import command_line_names
     from entryguide.errors import Error
 
     @contextmanager
     def guard():
         try:
-            yield
+            with command_line_names():  # the API's errors name this command line's options
+                yield
         except Error as exc:
             _fail(exc, debug)
         except OSError as exc:  # a path the user gave that the system refuses (too long, no permission, ...)
@@ -171,13 +173,17 @@ def single(
                                     density_factor=density_factor, cl_factor=cl_factor, cd_factor=cd_factor,
                                     bank_deg=bank_deg, trajectory=out is not None)
             stored = None
+        from entryguide.config import load_config
+
+        # a re-flown run flies everything its campaign dispersed; a single flight flies none of it
+        skipped = [] if from_dir is not None else display.not_flown(load_config(config))
         written = []
         if out is not None:
             written = display.write_single_outputs(out, flight, with_reference=bank_deg is None)
         if as_json:
-            typer.echo(json.dumps(display.single_json(flight, stored)))
+            typer.echo(json.dumps(display.single_json(flight, stored, skipped)))
         else:
-            typer.echo(display.single_report(flight, stored, written))
+            typer.echo(display.single_report(flight, stored, written, skipped))
 
 
 def _run_campaign(interrupt_code: int = 130, **kwargs):
@@ -188,7 +194,7 @@ def _run_campaign(interrupt_code: int = 130, **kwargs):
     try:
         return entryguide.run_campaign(log=typer.echo, _command=_command_line(), **kwargs)
     except CampaignInterrupted as exc:
-        typer.echo(str(exc))
+        typer.echo(str(exc), err=True)  # a message, not a result: stdout keeps only what the command produces
         raise typer.Exit(interrupt_code)
 
 
@@ -253,8 +259,8 @@ def compare_laws(
 def report(
     folder: Path = typer.Argument(..., help="A finished campaign folder."),
     fly_nominal: bool = typer.Option(False, "--fly-nominal", help="Fly and store what compare-laws adds first: "
-                                     "the nominal cases, the ideal loop and each applicable study's extras (for a "
-                                     "folder made by montecarlo)."),
+                                     "the nominal cases, the ideal loop and each applicable study's extras (a "
+                                     "folder made by montecarlo gets a statistics-only report without it)."),
     debug: bool = DebugOpt,
 ):
     """Rebuild the report of a finished campaign folder.
