@@ -8,7 +8,7 @@ Prints, all measured in this one invocation:
   * runs/s of a 1000-run campaign of each law on 1 and on 2 workers, and the parallel efficiency
     (law runs per second of wall time, which includes the two open-loop flights per draw of the
     bounds that every campaign flies);
-  * the per-run cost of the same closed loop written plainly in Python (entryguide.crosscheck:
+  * the per-run cost of the same closed loop written plainly in Python (entryguide.studies.yan2019.crosscheck:
     the equations written again, integrated by scipy solve_ivp RK45, rtol 1e-8) on a few runs,
     the ratio, and the terminal difference between the two integrations.
 

@@ -21,7 +21,7 @@ from entryguide.campaign import plan_with, run_campaign
 from entryguide.cli import app
 from entryguide.config import SETUP_SECTIONS, TOP_LEVEL, ConfigError, config_from_dict
 from entryguide.io import dumps_toml
-from entryguide.model import Dispersion, MonteCarlo
+from entryguide.model import DeployBox, Dispersion, MonteCarlo
 
 runner = CliRunner()
 
@@ -30,8 +30,10 @@ runner = CliRunner()
 KNOWN = {name: [f.name for f in dataclasses.fields(cls)] for name, cls in SETUP_SECTIONS.items()}
 KNOWN["montecarlo"] = [f.name for f in dataclasses.fields(MonteCarlo)]
 DISPERSION_KEYS = [f.name for f in dataclasses.fields(Dispersion)]
-DEFAULTS = {name: {f.name: getattr(cls(), f.name) for f in dataclasses.fields(cls)}
+DEFAULTS = {name: {f.name: getattr(cls(), f.name) for f in dataclasses.fields(cls)
+                   if not dataclasses.is_dataclass(getattr(cls(), f.name))}  # a nested table gets scalars only
             for name, cls in {**SETUP_SECTIONS, "montecarlo": MonteCarlo}.items()}
+DEFAULTS["targets.deploy"] = {f.name: getattr(DeployBox(), f.name) for f in dataclasses.fields(DeployBox)}
 
 
 def plausible(default):
@@ -87,8 +89,12 @@ def perturbed_configs(draw):
     data = {}
     for section in draw(st.lists(st.sampled_from(sorted(DEFAULTS)), min_size=1, max_size=3, unique=True)):
         keys = draw(st.lists(st.sampled_from(sorted(DEFAULTS[section])), min_size=1, max_size=2, unique=True))
-        data[section] = {k: draw(plausible(DEFAULTS[section][k])) for k in keys
-                         if DEFAULTS[section][k] is not None}
+        values = {k: draw(plausible(DEFAULTS[section][k])) for k in keys if DEFAULTS[section][k] is not None}
+        outer, _, inner = section.partition(".")  # a nested table: [targets.deploy]
+        if inner:
+            data.setdefault(outer, {})[inner] = values
+        else:
+            data.setdefault(section, {}).update(values)
     return data
 
 
