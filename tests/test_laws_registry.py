@@ -98,6 +98,9 @@ def test_parameter_dataclass_mirrors_the_modules_parameters(spec):
     instance = spec.parameters()
     for f, p in zip(fields, spec.law.parameters):
         assert getattr(instance, f.name) == p.default
+        if p.choices:  # a choice: its names, no range
+            assert f.metadata["choices"] == tuple(p.choices) and p.default in p.choices
+            continue
         assert (f.metadata["lo"], f.metadata["hi"], f.metadata["unit"]) == (p.lo, p.hi, p.unit)
         assert (f.metadata["lo_open"], f.metadata["hi_open"]) == (p.lo_open, p.hi_open)
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -111,6 +114,9 @@ def test_defaults_and_derived_defaults_lie_in_their_ranges(spec, setup):
     assert list(resolved) == [p.name for p in spec.law.parameters]
     for p in spec.law.parameters:
         value = resolved[p.name]
+        if p.choices:
+            assert value == p.default and value in p.choices, p.name
+            continue
         assert isinstance(value, float) and math.isfinite(value), p.name
         assert _in_range(value, p), (p.name, value)
         if p.default is not None:
@@ -130,6 +136,9 @@ def test_pack_writes_the_si_values_into_the_law_block_and_nothing_else(spec, set
     for i, p in enumerate(spec.law.parameters):
         if p.unit == "deg" or p.name.endswith("_deg"):
             assert p.si == pytest.approx(math.pi / 180.0, rel=1e-15), p.name
+        if p.choices:  # the kernel reads the choice's position
+            assert prm[ly.P_LAW0 + i] == float(p.choices.index(resolved[p.name])), p.name
+            continue
         assert prm[ly.P_LAW0 + i] == pytest.approx(resolved[p.name] * p.si, rel=1e-15), p.name
     assert prm[ly.P_LAW_FEEDBACK] == (1.0 if spec.law.feedback else 0.0)
     cycle = spec.law.cycle_parameter
@@ -148,6 +157,9 @@ def test_config_section_enforces_each_parameters_range(spec):
         outside = p.hi + abs(p.hi) + 1.0 if math.isfinite(p.hi) else p.lo - abs(p.lo) - 1.0
         with pytest.raises(ConfigError, match=p.name):
             config_from_dict({spec.name: {p.name: outside}})
+        if p.choices:  # a name that is not one of its choices
+            with pytest.raises(ConfigError, match=p.name):
+                config_from_dict({spec.name: {p.name: "not-a-choice"}})
     values = spec.resolved(Setup())  # the defaults, derived ones filled in, given explicitly
     config = config_from_dict({spec.name: values})
     assert dataclasses.asdict(getattr(config.setup.laws, spec.attribute)) == values

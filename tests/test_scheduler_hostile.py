@@ -189,7 +189,8 @@ def test_scheduler_default_timeout_bounds_a_silent_server(tmp_path, monkeypatch)
     server = FakeServer(None)
     t0 = time.monotonic()
     try:
-        with pytest.raises(CampaignError, match=r"^--scheduler: no Dask scheduler answered at .* within 1 s"):
+        # from Python the message names the keyword argument, as every API error does
+        with pytest.raises(CampaignError, match=r"^scheduler: no Dask scheduler answered at .* within 1 s"):
             entryguide.run_campaign(runs=2, backend="dask", scheduler=server.address)
     finally:
         server.stop()
