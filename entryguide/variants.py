@@ -98,8 +98,20 @@ def fly_variants(variants: list[Variant], base: Setup, reference: Reference, dra
         for a in range(0, len(factors), chunk_size):
             tasks.append(((i, a), setup, v.law, reference, factors[a:a + chunk_size]))
     results = {}
-    LocalBackend(workers if len(tasks) > 1 else 1, held_lock_fds()).run(
-        _fly_task, None, tasks, lambda task, rows: results.__setitem__(task[0], rows))
+    from tqdm import tqdm
+
+    # a bar on a terminal (tqdm turns itself off when stderr is not one): the extras of a report take a while
+    bar = tqdm(total=len(variants) * len(factors), desc=f"{len(variants)} variant(s)", unit="run", disable=None,
+               leave=False, mininterval=0.5)
+
+    def done(task, rows):
+        results[task[0]] = rows
+        bar.update(len(task[4]))
+
+    try:
+        LocalBackend(workers if len(tasks) > 1 else 1, held_lock_fds()).run(_fly_task, None, tasks, done)
+    finally:
+        bar.close()
     frames = []
     for i, v in enumerate(variants):
         for a in range(0, len(factors), chunk_size):
