@@ -510,7 +510,8 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
                  laws: str | Sequence[str] | None = None, seed: int | None = None, save_trajectories: bool = False,
                  resume: bool = False, backend: str = "local", workers: int | None = None,
                  scheduler: str | None = None, scheduler_timeout: float | None = None, report: bool = False,
-                 progress: bool = False, log: Callable[[str], None] | None = None, _command: str = "") -> Campaign:
+                 source: PathLike | None = None, progress: bool = False, log: Callable[[str], None] | None = None,
+                 _command: str = "") -> Campaign:
     """Fly a paired Monte Carlo campaign into a folder (or complete an interrupted one).
 
     Every law flies the same draws; the results depend only on the configuration and
@@ -533,7 +534,10 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
     save_trajectories : bool
         Also save every run's time history, every ``montecarlo.trajectory_step_s`` (s).
     resume : bool
-        Complete the campaign in ``out``; options given must agree with it.
+        Complete the campaign in ``out``; options given must agree with it, but for
+        ``runs`` above its count, which grows a finished campaign (runs N to runs - 1
+        are added, the stored ones kept) where its design keeps its first runs
+        (``random`` and ``sobol`` sampling do; a Latin hypercube does not).
     backend : {"local", "dask"}
         ``"local"``: worker processes on this machine; ``"dask"``: a ``dask.distributed``
         cluster (``pip install "entryguide[dask]"``), the one at ``scheduler`` or else a
@@ -549,6 +553,10 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
     report : bool
         Then fly the nominal cases and build the report (``report.md``,
         ``report.html``), as ``entryguide compare-laws`` does.
+    source : path, optional
+        A finished campaign folder: fly ``laws`` on its draws into the new folder
+        ``out``, beside the laws it flew, whose runs and bounds are copied (paired run
+        by run); its configuration is flown (no ``config``, ``runs`` or ``seed``).
     progress : bool
         Show a progress bar (stderr).
     log : callable, optional
@@ -585,35 +593,48 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
     >>> stats.loc[(campaign.laws[0], "downrange_error_km"), ["mean", "std"]].round(3).tolist()
     [-7.295, 17.611]
     """
-    from entryguide.campaign import campaign_lock, default_folder, plan_with
+    from entryguide.campaign import campaign_lock, default_folder, extended_plan, plan_from, plan_with, read_plan
     from entryguide.campaign import run_campaign as fly_campaign
 
     laws = _campaign_laws(laws)
     if resume and out is None:
         raise ConfigError("--resume", "needs --out DIR, the folder of the campaign to complete")
+    if source is not None:
+        _check_source_options(resume, config, runs, seed, laws, save_trajectories)
     from entryguide.backends import check_backend, probe_scheduler
 
     choice = check_backend(backend, workers, scheduler, scheduler_timeout)  # before anything is read or written
-    cfg = _config(config, check_runs=runs is None)  # --runs replaces the file's count before the design is checked
-    plan = plan_with(cfg, runs, seed, laws, save_trajectories)
+    if source is not None:
+        cfg, plan = None, plan_from(Path(source), laws)
+    else:
+        cfg = _config(config, check_runs=runs is None)  # --runs replaces the file's count before the design is checked
+        plan = plan_with(cfg, runs, seed, laws, save_trajectories)
     folder = Path(out) if out is not None else default_folder("compare" if report else "montecarlo")
     command = _command or _default_command(out=str(folder), config=None if config is None else str(config),
                                            runs=runs, laws=laws, seed=seed, save_trajectories=save_trajectories,
                                            resume=resume, backend=None if backend == "local" else backend,
                                            workers=workers, scheduler=scheduler,
-                                           scheduler_timeout=scheduler_timeout, report=report)
+                                           scheduler_timeout=scheduler_timeout, report=report,
+                                           source=None if source is None else str(source))
     say = log or (lambda message: None)
     warn = log or (lambda message: warnings.warn(message, stacklevel=3))
     if resume and _never_started(folder):  # a campaign killed in its start-up left the folder empty: start it
         say(f"--resume: no campaign had started in {folder} (it holds nothing); starting it")
         resume = False
     if resume:
-        _check_resume_options(folder, config, cfg, runs, laws, seed, save_trajectories, warn)
+        stored = read_plan(folder, "--resume")[0]
+        grow = runs is not None and runs != stored.runs
+        _check_resume_options(folder, config, cfg, stored.runs if grow else runs, laws, seed, save_trajectories, warn)
+        if grow:  # a finished campaign grows; an unfinished one is completed at its count first
+            _finished_before_growing(folder, runs)
+            plan = extended_plan(stored, runs)
+            say(f"--runs: the campaign in {folder} grows from {stored.runs} to {runs} runs per law")
     if choice.scheduler is not None:  # a scheduler that does not answer leaves no folder (nor runs/) behind
         probe_scheduler(choice.scheduler, choice.timeout)
     with campaign_lock(folder, command, create=not resume):  # owned from the campaign through the report
         result = fly_campaign(plan, folder, workers, resume, progress, command,
-                              on_start=lambda f: say(f"campaign folder: {f}"), backend=choice, scheduler=scheduler)
+                              on_start=lambda f: say(f"campaign folder: {f}"), backend=choice, scheduler=scheduler,
+                              source=source)
         campaign = Campaign(folder, result.plan, result.summary, result.manifest)
         if report:
             from entryguide.display import campaign_report
@@ -625,6 +646,29 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
             fly_extras(folder, result.plan, result.manifest["workers"], STUDIES, say)
             write_report(folder, command, STUDIES)
     return campaign
+
+
+def _check_source_options(resume, config, runs, seed, laws, save_trajectories) -> None:
+    """With ``source``: a new campaign of named laws, on the source's configuration and draws."""
+    if resume:
+        raise ConfigError("--from", "starts a new campaign on a campaign's draws; it cannot be combined with --resume")
+    for option, value in (("--config", config), ("--runs", runs), ("--seed", seed),
+                          ("--save-trajectories", save_trajectories or None)):
+        if value is not None:
+            raise ConfigError(option, "cannot be combined with --from: the campaign's configuration and draws are flown")
+    if not laws:
+        raise ConfigError("--law", "with --from, name the law(s) to fly on the campaign's draws")
+
+
+def _finished_before_growing(folder: Path, runs: int) -> None:
+    """CampaignError unless the campaign in ``folder`` is finished (an unfinished one is completed first)."""
+    from entryguide.campaign import check_finished
+
+    try:
+        check_finished(folder)
+    except CampaignError:
+        raise CampaignError(f"--runs: the campaign in {folder} is not finished; complete it first with: "
+                            f"entryguide montecarlo --resume --out {folder}, then grow it to {runs} runs") from None
 
 
 def _never_started(folder: Path) -> bool:

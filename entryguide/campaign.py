@@ -14,6 +14,13 @@ Every run's factors depend only on the root seed and the run index (plain random
 sampling) or on the root seed and the run count (Latin hypercube, Sobol), and a
 chunk's results only on its runs, so the results are identical whatever the
 number of workers, and a resumed campaign equals an uninterrupted one.
+
+A finished campaign grows (:func:`extended_plan`: ``--runs 2000 --resume`` on 1000 runs)
+where its design's first runs stay what they were, which is checked by drawing both
+designs; and another law flies on a campaign's draws (:func:`plan_from`: ``--from DIR``)
+in a new folder that copies the stored parts.  Either plan names the plans whose parts it
+takes in ``earlier`` ((runs, fingerprint) pairs): a part is valid where its fingerprint is
+the plan's or one of those, and the chunks keep the earlier plans' boundaries.
 """
 from __future__ import annotations
 
@@ -38,6 +45,7 @@ from entryguide.errors import CampaignError, CampaignInterrupted
 from entryguide.io import (
     OutputError,
     check_output_path,
+    copy_file,
     iter_parquet,
     make_folder,
     parquet_appender,
@@ -88,6 +96,8 @@ class Plan:
 
     config: Config
     save_trajectories: bool = False
+    earlier: tuple[tuple[int, str], ...] = ()
+    """(runs, fingerprint) of the plans whose parts this one takes: those it extends, or its source's."""
 
     @property
     def laws(self) -> tuple[str, ...]:
@@ -98,11 +108,21 @@ class Plan:
         return self.config.montecarlo.runs
 
     def chunks(self) -> list[tuple[int, int]]:
+        """Runs [a, b) of each chunk: ``chunk_size`` runs, cut also where an earlier plan ended."""
         size = self.config.montecarlo.chunk_size
-        return [(a, min(a + size, self.runs)) for a in range(0, self.runs, size)]
+        ends = sorted({0, self.runs, *(runs for runs, _ in self.earlier if runs < self.runs)})
+        return [(a, min(a + size, hi)) for lo, hi in zip(ends, ends[1:]) for a in range(lo, hi, size)]
+
+    @property
+    def fingerprints(self) -> frozenset[str]:
+        """The fingerprints of the parts this plan takes: its own and its earlier plans'."""
+        return frozenset([self.fingerprint, *(fp for _, fp in self.earlier)])
 
     def to_dict(self) -> dict:
-        return {"config": config_to_dict(self.config), "save_trajectories": self.save_trajectories}
+        data = {"config": config_to_dict(self.config), "save_trajectories": self.save_trajectories}
+        if self.earlier:  # absent from a plain plan: the fingerprints of plain campaigns do not move
+            data["earlier"] = [[runs, fp] for runs, fp in self.earlier]
+        return data
 
     @property
     def fingerprint(self) -> str:
@@ -111,7 +131,12 @@ class Plan:
 
     @staticmethod
     def from_dict(data: dict, source: str) -> "Plan":
-        return Plan(config_from_dict(data["config"], source=source), bool(data["save_trajectories"]))
+        earlier = tuple((int(runs), str(fp)) for runs, fp in data.get("earlier", ()))
+        return Plan(config_from_dict(data["config"], source=source), bool(data["save_trajectories"]), earlier)
+
+    def successor(self, config: Config) -> "Plan":
+        """A plan of ``config`` that takes this plan's parts (and those this one takes)."""
+        return Plan(config, self.save_trajectories, (*self.earlier, (self.runs, self.fingerprint)))
 
 
 def part_path(folder: Path, law: str, start: int, stop: int) -> Path:
@@ -125,7 +150,7 @@ def trajectory_part_path(folder: Path, law: str, start: int, stop: int) -> Path:
 def _part_is_valid(path: Path, plan: Plan, law: str, start: int, stop: int, trajectories: bool = False) -> bool:
     """A part counts only if it reads whole, belongs to this plan and holds exactly its runs."""
     try:
-        if parquet_metadata(path).get("fingerprint") != plan.fingerprint:
+        if parquet_metadata(path).get("fingerprint") not in plan.fingerprints:
             return False
         df = read_parquet(path)
     except Exception:  # truncated, corrupted, unreadable: fly it again
@@ -311,6 +336,64 @@ def prepare_folder(folder: Path, plan: Plan, resume: bool) -> Plan:
     return plan
 
 
+DERIVED_FILES = (MANIFEST_FILE, "report.md", "report.html", "runs.parquet", "summary.csv", "summary.md")
+
+
+def _resumed_plan(folder: Path, plan: Plan) -> Plan:
+    """The plan a resume flies: the stored one, or ``plan`` where it grows the stored one (then the
+    folder's finished outputs go, the manifest first: they describe fewer runs)."""
+    stored, record = read_plan(folder, "--resume")
+    if not (plan.earlier and plan.earlier[-1] == (stored.runs, stored.fingerprint) and plan.runs > stored.runs):
+        return stored
+    for name in DERIVED_FILES:
+        try:
+            (folder / name).unlink()
+        except FileNotFoundError:
+            pass
+        except OSError as exc:
+            raise OutputError(exc.errno, f"--resume: cannot remove {folder / name}: {exc.strerror or exc}") from None
+    grown = [*record.get("grown", []), {"from_runs": stored.runs, "to_runs": plan.runs, **provenance()}]
+    write_json({**record, "fingerprint": plan.fingerprint, "plan": plan.to_dict(), "grown": grown}, folder / PLAN_FILE)
+    return plan
+
+
+def extended_plan(stored: Plan, runs: int) -> Plan:
+    """``stored`` grown to ``runs`` runs per law: its runs are kept, runs ``stored.runs`` to ``runs - 1`` added.
+
+    CampaignError where the design does not allow it: fewer runs than stored, or a design whose
+    first ``stored.runs`` draws for ``runs`` runs are not the stored ones (a Latin hypercube is
+    drawn for its count; plain random draws, a scrambled Sobol sequence and SALib's Saltelli
+    design of a larger base keep their first points), checked by drawing both designs.
+    """
+    if runs < stored.runs:
+        raise CampaignError(f"--runs: {runs} is fewer than the {stored.runs} runs the campaign holds; a campaign "
+                            f"grows, it does not shrink (resume with --out alone, or give --runs above {stored.runs})")
+    grown = stored.successor(plan_with(stored.config, runs).config)
+    kept = sample_draws(stored.config)
+    drawn = sample_draws(grown.config).iloc[: stored.runs].reset_index(drop=True)
+    if not kept.equals(drawn):
+        raise CampaignError(
+            f"--runs: the campaign's design (montecarlo.sampling = '{stored.config.montecarlo.sampling}') draws other "
+            f"first {stored.runs} runs for {runs} runs, so it cannot grow to {runs}; fly {runs} runs into a new folder "
+            "(a Latin hypercube is drawn anew for each count; random, sobol and saltelli designs grow)")
+    return grown
+
+
+def plan_from(source: Path, laws: list[str]) -> Plan:
+    """A plan that flies ``laws`` on the draws of the finished campaign in ``source``, beside its
+    own laws (every law on the same draws: paired); its stored parts are copied, not flown again."""
+    try:
+        check_finished(source)
+    except CampaignError as exc:
+        raise CampaignError(f"--from: {exc}") from None
+    stored, _ = read_plan(source, "--from")
+    new = [law for law in laws if law not in stored.laws]
+    if not new:
+        raise CampaignError(f"--law: {source} already flew {', '.join(laws)}; name a law it did not fly "
+                            f"(it flew {', '.join(stored.laws)})")
+    return stored.successor(plan_with(stored.config, laws=[*stored.laws, *new]).config)
+
+
 def check_new_folder(folder: Path) -> None:
     """CampaignError unless ``folder`` can take a new campaign (missing, or empty but for its lock)."""
     if (folder / PLAN_FILE).exists() or (folder / MANIFEST_FILE).exists():
@@ -334,41 +417,48 @@ class CampaignResult:
 
 def run_campaign(plan: Plan, folder: str | Path, workers: int | None = None, resume: bool = False,
                  progress: bool = True, command: str = "", on_start=None, backend: str = "local",
-                 scheduler: str | None = None) -> CampaignResult:
+                 scheduler: str | None = None, source: str | Path | None = None) -> CampaignResult:
     """Fly (or complete) a campaign into ``folder``, owning the folder throughout; returns the results.
 
     ``backend`` "local" (worker processes) or "dask" (``scheduler``: an existing cluster's
     address; None: a local cluster of ``workers`` processes).  ``on_start(folder)`` is called
-    once the folder is checked and owned, before anything flies.
+    once the folder is checked and owned, before anything flies.  With ``resume``, a plan
+    from :func:`extended_plan` grows the finished campaign in ``folder``; ``source``: the
+    campaign folder whose valid parts a new campaign from :func:`plan_from` copies.
     """
     choice = backends.check_backend(backend, workers, scheduler)
     with campaign_lock(folder, command, create=not resume):
-        return _run_campaign(plan, Path(folder), choice, resume, progress, command, on_start)
+        return _run_campaign(plan, Path(folder), choice, resume, progress, command, on_start,
+                             None if source is None else Path(source))
 
 
 def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resume: bool, progress: bool,
-                  command: str, on_start) -> CampaignResult:
+                  command: str, on_start, source: Path | None = None) -> CampaignResult:
     from tqdm import tqdm
 
     if resume:
-        plan = prepare_folder(folder, plan, resume=True)
+        plan = _resumed_plan(folder, plan)
     else:
         check_new_folder(folder)
     config = plan.config
     # a configuration without a reference fails here, before any output
     setup, reference, draws, factors = campaign_inputs(config)
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
+    copies: list[tuple[Path, Path]] = []  # parts of the source campaign this one takes (copied once it owns its folder)
 
-    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks() if config.montecarlo.bounds
-            and not (resume and _part_is_valid(part_path(folder, bd.BOUNDS_PART, a, b), plan, bd.BOUNDS_PART, a, b))]
-    for law in plan.laws:
-        for start, stop in plan.chunks():
-            ok = resume and _part_is_valid(part_path(folder, law, start, stop), plan, law, start, stop)
-            if ok and traj_step:
-                ok = _part_is_valid(trajectory_part_path(folder, law, start, stop), plan, law, start, stop,
-                                    trajectories=True)
-            if not ok:
-                todo.append((law, start, stop))
+    def done(law: str, start: int, stop: int) -> bool:
+        """Whether the chunk is in the folder (resume), or in the source campaign (then it is copied)."""
+        kinds = [part_path] + ([trajectory_part_path] if traj_step and law != bd.BOUNDS_PART else [])
+        for where in [folder] * resume + [source] * (source is not None):
+            if all(_part_is_valid(kind(where, law, start, stop), plan, law, start, stop, kind is trajectory_part_path)
+                   for kind in kinds):
+                copies.extend((kind(where, law, start, stop), kind(folder, law, start, stop))
+                              for kind in kinds if where != folder)
+                return True
+        return False
+
+    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks() if config.montecarlo.bounds and not done(bd.BOUNDS_PART, a, b)]
+    todo += [(law, start, stop) for law in plan.laws for start, stop in plan.chunks() if not done(law, start, stop)]
     # the bar counts the law runs and the draws' bound flights (a draw's two open-loop flights count as one run):
     # the bounds fly first, and a bar that stood still through them misjudged the time left
     total = len(plan.laws) * plan.runs + (plan.runs if config.montecarlo.bounds else 0)
@@ -400,6 +490,8 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     with _maybe(todo, lambda: backends.open_backend(choice, held_lock_fds())) as backend:
         if not resume:  # the cluster answered: now the folder gets its plan
             plan = prepare_folder(folder, plan, resume=False)
+        for part_from, part_to in copies:  # before the folder's first flown part: the copies come first
+            copy_file(part_from, part_to)
         if on_start is not None:
             on_start(folder)
         remove_stale_temp(folder)

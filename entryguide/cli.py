@@ -207,7 +207,10 @@ def montecarlo(
     workers: Optional[int] = WorkersOpt,
     out: Optional[Path] = typer.Option(None, "--out", metavar="DIR", help="Output folder (default: "
                                        "runs/montecarlo-<time>)."),
-    resume: bool = typer.Option(False, "--resume", help="Complete the interrupted campaign in --out."),
+    resume: bool = typer.Option(False, "--resume", help="Complete the interrupted campaign in --out; with "
+                                "--runs above its count, grow a finished one."),
+    from_dir: Optional[Path] = typer.Option(None, "--from", metavar="DIR", help="Fly --law on the draws of the "
+                                            "finished campaign in DIR, beside its laws (copied, paired)."),
     save_trajectories: bool = typer.Option(False, "--save-trajectories", help="Also save every run's time "
                                            "history."),
     backend: str = BackendOpt,
@@ -219,13 +222,16 @@ def montecarlo(
     """Fly a paired Monte Carlo campaign and summarise it.
 
     Every law flies the same draws; the results do not depend on --workers or --backend.
+    `--runs 2000 --resume --out DIR` grows a finished 1000-run campaign (where its design
+    keeps its first draws); `--from DIR --law apollo` flies another law on its draws.
     """
     with _guard(debug):
         from entryguide import display
 
         campaign = _run_campaign(out=out, config=config, runs=runs, laws=law or None, seed=seed,
                                  save_trajectories=save_trajectories, resume=resume, backend=backend, workers=workers,
-                                 scheduler=scheduler, scheduler_timeout=scheduler_timeout, progress=progress)
+                                 scheduler=scheduler, scheduler_timeout=scheduler_timeout, progress=progress,
+                                 source=from_dir)
         typer.echo(display.campaign_report(campaign))
 
 

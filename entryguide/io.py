@@ -197,6 +197,13 @@ def write_json(obj, path: str | Path) -> Path:
     return _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
+def copy_file(source: str | Path, path: str | Path) -> Path:
+    """Copy ``source`` to ``path`` atomically (the copy appears whole or not at all)."""
+    import shutil
+
+    return _atomic(Path(path), lambda tmp: shutil.copyfile(source, tmp))
+
+
 def write_text(text: str, path: str | Path) -> Path:
     """Write a text file atomically."""
     return _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))

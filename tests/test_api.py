@@ -206,8 +206,10 @@ def test_campaign_errors_are_clean(saved, tmp_path):
         entryguide.open_campaign(tmp_path / "nothing")
     with pytest.raises(entryguide.ConfigError, match="^resume: needs out"):
         entryguide.run_campaign(resume=True)
-    with pytest.raises(entryguide.CampaignError, match="^resume: runs gives montecarlo.runs = 13, the campaign has 12"):
-        entryguide.run_campaign(campaign.folder, runs=13, resume=True)
+    with pytest.raises(entryguide.CampaignError, match="^resume: seed gives montecarlo.seed = 13, the campaign has"):
+        entryguide.run_campaign(campaign.folder, seed=13, resume=True)
+    with pytest.raises(entryguide.CampaignError, match="^runs: 11 is fewer than the 12 runs the campaign holds"):
+        entryguide.run_campaign(campaign.folder, runs=11, resume=True)
     with pytest.raises(entryguide.ConfigError, match="^backend: must be one of local, dask"):
         entryguide.run_campaign(tmp_path / "x", backend="mpi")
     assert not (tmp_path / "x").exists()
