@@ -200,12 +200,12 @@ def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[
     }
 
 
-def bounds_frame(draws: pd.DataFrame, columns: dict[str, np.ndarray]) -> pd.DataFrame:
-    """A bounds part: run, the pseudo-law ``BOUNDS_PART`` (for the part checks) and the bound columns."""
-    df = pd.DataFrame({"law": BOUNDS_PART, "run": draws["run"].to_numpy()})
-    for key in BOUND_COLUMNS:
-        df[key] = columns[key]
-    return df
+def bounds_table(runs: np.ndarray, columns: dict[str, np.ndarray]):
+    """A bounds part (arrow table): run, the pseudo-law ``BOUNDS_PART`` (for the part checks) and the bound
+    columns."""
+    from entryguide.io import columns_table
+
+    return columns_table({"law": BOUNDS_PART, "run": np.asarray(runs), **{key: columns[key] for key in BOUND_COLUMNS}})
 
 
 def join_bounds(part, bounds):

@@ -45,6 +45,7 @@ from entryguide.errors import CampaignError, CampaignInterrupted
 from entryguide.io import (
     OutputError,
     check_output_path,
+    columns_table,
     copy_file,
     iter_parquet,
     make_folder,
@@ -210,12 +211,10 @@ def fly_chunk(ctx: ChunkContext, task: ChunkTask) -> tuple[np.ndarray, list[np.n
 
 # --------------------------------------------------------------- campaign -----
 
-def _runs_frame(setup: Setup, law: str, draws: pd.DataFrame, out: np.ndarray) -> pd.DataFrame:
-    df = draws.reset_index(drop=True).copy()
-    df.insert(0, "law", law)
-    for key, values in terminal_table(setup, out, law).items():
-        df[key] = values
-    return df
+def _runs_table(setup: Setup, law: str, draws: np.ndarray, out: np.ndarray):
+    """A law's part (arrow table): the law, the chunk's draws (a record array) and its runs' terminal values."""
+    return columns_table({"law": law, **{name: draws[name] for name in draws.dtype.names},
+                          **terminal_table(setup, out, law)})
 
 
 def _trajectory_frame(setup: Setup, law: str, start: int, traj: list[np.ndarray]) -> pd.DataFrame:
@@ -478,13 +477,13 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
         law, start, stop = task.law, task.start, task.stop
         meta = {"fingerprint": plan.fingerprint, "law": law, "start": start, "stop": stop}
         if law == bd.BOUNDS_PART:
-            write_parquet(bd.bounds_frame(pd.DataFrame(task.draws), out), part_path(folder, law, start, stop), meta)
+            write_parquet(bd.bounds_table(task.draws["run"], out), part_path(folder, law, start, stop), meta)
             bar.update(stop - start)
             return
         if traj is not None:
             write_parquet(_trajectory_frame(setup, law, start, traj), trajectory_part_path(folder, law, start, stop), meta)
         # the runs part is written last: it is the chunk's commit marker
-        write_parquet(_runs_frame(setup, law, pd.DataFrame(task.draws), out), part_path(folder, law, start, stop), meta)
+        write_parquet(_runs_table(setup, law, task.draws, out), part_path(folder, law, start, stop), meta)
         bar.update(stop - start)
 
     with _maybe(todo, lambda: backends.open_backend(choice, held_lock_fds())) as backend:

@@ -12,6 +12,7 @@ import os
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -82,9 +83,21 @@ def _atomic(path: Path, write) -> Path:
     return Path(path)
 
 
-def write_parquet(df: pd.DataFrame, path: str | Path, metadata: dict | None = None) -> Path:
-    """Write ``df`` to ``path`` atomically (zstd), with optional key/value metadata."""
-    table = pa.Table.from_pandas(df, preserve_index=False)
+def columns_table(columns: dict) -> pa.Table:
+    """An arrow table of named columns: numpy arrays (zero-copy for numbers; object arrays of str as
+    strings) or a str repeated to the columns' length; the same schema pandas gives the same frame, at
+    a tenth of its cost (a campaign's parts are written this way, from the kernels' arrays)."""
+    n = next(len(v) for v in columns.values() if not isinstance(v, str))
+    arrays = [pa.array([v] * n, pa.large_string()) if isinstance(v, str)
+              else pa.array(v, pa.large_string()) if np.asarray(v).dtype == object else pa.array(np.asarray(v))
+              for v in columns.values()]
+    return pa.Table.from_arrays(arrays, names=list(columns))
+
+
+def write_parquet(df: pd.DataFrame | pa.Table, path: str | Path, metadata: dict | None = None) -> Path:
+    """Write ``df`` (a DataFrame, or an arrow table) to ``path`` atomically (zstd), with optional key/value
+    metadata."""
+    table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
     if metadata:
         meta = dict(table.schema.metadata or {})
         meta.update({k.encode(): json.dumps(v).encode() for k, v in metadata.items()})

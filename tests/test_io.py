@@ -32,6 +32,20 @@ def test_parquet_round_trip_with_metadata_and_no_temporary_left(tmp_path):
     assert _leftovers(tmp_path) == []
 
 
+def test_a_columns_table_is_what_pandas_makes_of_the_same_frame(tmp_path):
+    """The campaign's parts are built from the kernels' arrays without pandas; pandas' conversion is the oracle."""
+    n = 5
+    columns = {"law": "hgogl", "run": np.arange(n, dtype=np.int64), "seed": np.arange(n, dtype=np.uint64) * 2**61,
+               "x": np.linspace(-1.0, 1.0, n), "status": np.array(["ok", "diverged", "ok", "ok", "ok"], dtype=object),
+               "inside": np.array([True, False, True, True, False])}
+    table = io.columns_table(columns)
+    frame = pd.DataFrame({k: [v] * n if isinstance(v, str) else v for k, v in columns.items()})
+    assert table.equals(pa.Table.from_pandas(frame, preserve_index=False).replace_schema_metadata(None))
+    path = io.write_parquet(table, tmp_path / "part.parquet", {"law": "hgogl"})
+    pd.testing.assert_frame_equal(io.read_parquet(path), frame)
+    assert io.parquet_metadata(path) == {"law": "hgogl"}
+
+
 def test_a_truncated_parquet_file_is_detected(tmp_path):
     path = io.write_parquet(_frame(), tmp_path / "runs.parquet")
     data = path.read_bytes()
