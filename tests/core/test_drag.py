@@ -42,7 +42,9 @@ def _model_terms(prm, rows):
 
 @pytest.mark.parametrize(
     "factors,bank_deg",
-    [(Factors(), 50.0), (Factors(1.05, 0.8, 1.3, 0.7), 30.0), (Factors(0.95, 1.2, 0.7, 1.3), 120.0)],
+    # two of the three compiled only (14-22 s each without the JIT); the third in both passes
+    [pytest.param(Factors(), 50.0, marks=pytest.mark.slow),
+     pytest.param(Factors(1.05, 0.8, 1.3, 0.7), 30.0, marks=pytest.mark.slow), (Factors(0.95, 1.2, 0.7, 1.3), 120.0)],
 )
 def test_p_f_g0_match_finite_differences_of_drag(factors, bank_deg):
     _, prm, rows = _fly_recorded(factors, bank_deg)

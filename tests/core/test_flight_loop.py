@@ -15,9 +15,10 @@ DISPERSED = Factors(1.03, 0.85, 0.8, 1.2)
 
 # ------------------------------------------------------------ guidance cycle --
 
-# every law that runs at the loop's cycle (FNPEG has its own, tests/core/laws/test_fnpeg.py); the paper's two
-# also in the pure-Python run, the others only compiled (14 s each without the JIT)
-ODE_LAWS = [name if name in ("nussbaum", "hgogl") else pytest.param(name, marks=pytest.mark.slow)
+# every law that runs at the loop's cycle (FNPEG has its own, tests/core/laws/test_fnpeg.py); compiled only
+# (14-24 s each without the JIT; the pure-Python pass still flies the sampled loop in the held-command, actuator
+# and reversal tests below)
+ODE_LAWS = [pytest.param(name, marks=pytest.mark.slow)
             for name in USER_LAWS if REGISTRY[name].law.cycle_parameter is None]
 
 

@@ -255,7 +255,8 @@ def test_observer_error_obeys_its_linear_dynamics_and_stays_negligible(reference
 
 
 @pytest.mark.parametrize("law", ["nussbaum", "hgogl"])
-@pytest.mark.parametrize("factors", [Factors(), Factors(1.05, 0.8, 0.7, 1.3), Factors(0.97, 1.15, 1.2, 0.8)])
+@pytest.mark.parametrize("factors", [pytest.param(Factors(), marks=pytest.mark.slow),  # 10 s without the JIT
+                                     Factors(1.05, 0.8, 0.7, 1.3), Factors(0.97, 1.15, 1.2, 0.8)])
 def test_closed_loop_matches_independent_implementation(law, factors, reference):
     """The whole closed loop against `entryguide.crosscheck`: the plant, drag terms, observer, laws,
     safeguards and reference interpolation written again in plain Python, integrated by DOP853.

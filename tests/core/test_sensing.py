@@ -72,6 +72,7 @@ def test_profile_hits_its_nodes_is_c1_and_its_slope_is_the_derivative():
     assert profile_ratio(5e3, _prm()) == (1.0, 0.0)  # no profile: q = 1
 
 
+@pytest.mark.slow  # compiled only: 14 s without the JIT
 def test_profile_multiplies_the_density_and_the_true_drag_rate_follows_it():
     """The plant's true dD/dt (with a profile) against finite differences of D along a flown trajectory."""
     values = 1.0 + 0.15 * np.sin(np.arange(40) * 0.5)
