@@ -1,6 +1,8 @@
 """Summary statistics of a campaign, in the paper's Table 3 layout plus percentiles and status counts."""
 from __future__ import annotations
 
+import functools
+
 import math
 
 import numpy as np
@@ -69,7 +71,8 @@ def describe(values: np.ndarray) -> dict[str, float]:
     }
 
 
-def percentile_interval(values: np.ndarray, percent: float, level: float = CI_LEVEL) -> tuple[float, float]:
+def percentile_interval(values: np.ndarray, percent: float, level: float = CI_LEVEL,
+                        presorted: bool = False) -> tuple[float, float]:
     """Distribution-free confidence interval of the ``percent``-th percentile from order statistics.
 
     With n values and B ~ Binomial(n, p) the number at or below the true p-quantile q,
@@ -78,26 +81,33 @@ def percentile_interval(values: np.ndarray, percent: float, level: float = CI_LE
     e.g. Conover, Practical Nonparametric Statistics, 3rd ed., Sec. 3.2).  An end that needs an order
     statistic beyond the sample is -inf / +inf: the runs do not pin the percentile on that side (1000
     runs leave the 99.865th percentile's upper end open: 1.35 values are expected above it).
+    ``presorted``: ``values`` is sorted already.
     """
-    from scipy.stats import binom
-
-    v = np.sort(np.asarray(values, dtype=float))
+    v = np.asarray(values, dtype=float) if presorted else np.sort(np.asarray(values, dtype=float))
     n = v.size
     if n == 0:
         return float("nan"), float("nan")
-    alpha, p = 1.0 - level, percent / 100.0
-    r = int(binom.ppf(alpha / 2.0, n, p))
-    s = int(binom.ppf(1.0 - alpha / 2.0, n, p)) + 1
+    r, s = _order_ranks(n, percent / 100.0, level)
     return (float(v[r - 1]) if r >= 1 else -math.inf), (float(v[s - 1]) if s <= n else math.inf)
+
+
+@functools.lru_cache(maxsize=256)
+def _order_ranks(n: int, p: float, level: float) -> tuple[int, int]:
+    """(r, s) of :func:`percentile_interval` for n values: they depend on n, p and the level alone (one
+    campaign's quantities share them)."""
+    from scipy.stats import binom
+
+    alpha = 1.0 - level
+    return int(binom.ppf(alpha / 2.0, n, p)), int(binom.ppf(1.0 - alpha / 2.0, n, p)) + 1
 
 
 def tails(values: np.ndarray) -> dict[str, float]:
     """The tail percentiles of :data:`TAIL_PERCENTILES` with their :data:`CI_LEVEL` intervals."""
-    v = np.asarray(values, dtype=float)
+    v = np.sort(np.asarray(values, dtype=float))
     out = {}
     for key, percent in TAIL_PERCENTILES.items():
         out[key] = float(np.percentile(v, percent)) if v.size else float("nan")
-        out[f"{key}_ci_low"], out[f"{key}_ci_high"] = percentile_interval(v, percent)
+        out[f"{key}_ci_low"], out[f"{key}_ci_high"] = percentile_interval(v, percent, presorted=True)
     return out
 
 

@@ -8,7 +8,7 @@ from entryguide.campaign import load_campaign
 from entryguide.extras import NOMINAL_DIR, load_nominal
 from entryguide.io import write_text
 from entryguide.provenance import describe
-from entryguide.report.figures import draw_figures
+from entryguide.report.figures import draw_figures, parallel_figures
 from entryguide.report.render import Block, fmt, to_html, to_markdown
 from entryguide.report.sections import (
     bounds_blocks,
@@ -29,6 +29,9 @@ from entryguide.study import ReportContext
 
 #: how a report without nominal flights gets them (and the extra flights of compare-laws)
 NO_NOMINAL_FIX = "entryguide report {folder} --fly-nominal"
+
+
+FIGURE_JOBS = 2  #: figures laid out and written at once (forked processes; see report.figures.parallel_figures)
 
 
 def build_report(folder: Path, command: str = "", studies=()) -> Path:
@@ -52,8 +55,9 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
     nominal, nominal_terminal = load_nominal(folder, laws) if has_nominal else (None, {})
     summary = summary_table(runs, laws)
     write_text(config_toml(config), folder / "config.toml")
-    figs = [f for s in applying for f in s.figures(folder, nominal or {}, laws)] + draw_figures(folder, setup, nominal,
-                                                                                                 runs, laws)
+    with parallel_figures(FIGURE_JOBS):
+        figs = [f for s in applying for f in s.figures(folder, nominal or {}, laws)] + draw_figures(
+            folder, setup, nominal, runs, laws)
 
     mc = config.montecarlo
     e, t, pl, ve, ob, sg = setup.entry, setup.targets, setup.planet, setup.vehicle, setup.observer, setup.safeguards

@@ -5,6 +5,7 @@ the laws that declare an observer.  A study adds its own figures through its ``f
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -88,12 +89,91 @@ def setup_matplotlib():
 
 
 def save_figure(fig, folder: Path, name: str) -> None:
-    """Write ``fig`` as folder/name (PNG, no creation metadata: the same bytes for the same figure) and close it."""
+    """Write ``fig`` as folder/name (PNG, no creation metadata: the same bytes for the same figure) and close it;
+    within :func:`parallel_figures`, in a forked process while the next figure is drawn."""
     import matplotlib.pyplot as plt
 
-    fig.tight_layout()
-    fig.savefig(folder / name, metadata={"Software": None})
+    writer = _WRITER[0]
+    if writer is not None and writer.submit(fig, Path(folder) / name):
+        plt.close(fig)
+        return
+    _write(fig, Path(folder) / name)
     plt.close(fig)
+
+
+def _write(fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})
+
+
+class _ForkedWriter:
+    """Lays out and writes figures in forked child processes, at most ``jobs`` at a time: rendering a PNG is
+    most of a figure's cost, and the parent draws the next one meanwhile.  Only where fork is safe (POSIX, a
+    single thread: the Agg backend holds no other); else :meth:`submit` declines and the figure is written
+    in place.  A child that fails is reported by writing the figure again in the parent (its error, whole)."""
+
+    def __init__(self, jobs: int):
+        self.jobs, self.children = jobs, {}
+
+    def submit(self, fig, path: Path) -> bool:
+        import os
+
+        if self.jobs < 2 or not fork_safe():
+            return False
+        while len(self.children) >= self.jobs:
+            self._reap_oldest()
+        pid = os.fork()
+        if pid == 0:  # the child: write, and leave without running the parent's exit handlers
+            code = 1
+            try:
+                _write(fig, path)
+                code = 0
+            finally:
+                os._exit(code)
+        self.children[pid] = (fig, path)
+        return True
+
+    def _reap_oldest(self, rewrite: bool = True) -> None:
+        import os
+
+        pid = next(iter(self.children))
+        fig, path = self.children.pop(pid)
+        _, status = os.waitpid(pid, 0)
+        if rewrite and os.waitstatus_to_exitcode(status) != 0:
+            _write(fig, path)  # raises what the child met (a full disk, an unwritable folder)
+
+    def close(self, rewrite: bool = True) -> None:
+        """Wait for every child; ``rewrite``: write again (in this process) what a child failed to write."""
+        while self.children:
+            self._reap_oldest(rewrite)
+
+
+def fork_safe() -> bool:
+    """Whether this process may fork a figure writer: POSIX, and no thread but this one (a lock another
+    thread holds would stay held in the child)."""
+    import os
+    import threading
+
+    return hasattr(os, "fork") and threading.active_count() == 1
+
+
+_WRITER: list = [None]  # the writer of the parallel_figures block in progress, if any
+
+
+@contextmanager
+def parallel_figures(jobs: int = 2):
+    """Within the block, :func:`save_figure` writes up to ``jobs`` figures at once (forked processes); every
+    figure is written when the block ends.  The files are the same bytes as written one by one."""
+    writer = _ForkedWriter(jobs)
+    _WRITER[0] = writer
+    try:
+        yield
+    except BaseException:  # Ctrl-C or an error: the children are waited for, nothing is written again
+        _WRITER[0] = None
+        writer.close(rewrite=False)
+        raise
+    _WRITER[0] = None
+    writer.close()
 
 
 def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | None, runs: pd.DataFrame,
