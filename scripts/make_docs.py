@@ -40,7 +40,7 @@ FIGURES = DOCS / "figures"
 WORK = ROOT / "runs" / "docs"
 SEED = 20190425  # the default campaign's seed (configs/paper.toml)
 TARGET_DOWNRANGE_KM = 723.32
-PAGES = ("paper", "all-laws", "flight", "realistic", "sensitivity")
+PAGES = ("paper", "all-laws", "flight", "realistic", "gauss-markov", "sensitivity")
 CAVEAT_DOWNRANGE = ("*Downrange* is the track length flown, s (ds/dt = v r0 cos(gamma)/r), against the target "
                     f"s = {TARGET_DOWNRANGE_KM} km; it is not the distance to a target point.")
 CAVEAT_FNPEG = ("`fnpeg`'s predictor is structurally the plant's model (the same longitudinal equations, exponential "
@@ -526,6 +526,37 @@ def page_realistic() -> None:
     write("realistic", text)
 
 
+def page_gauss_markov() -> None:
+    laws = all_laws()
+    runs = OPTS.runs
+    f = fly("gauss-markov", f"entryguide montecarlo --law all --config configs/gauss-markov.toml --runs {runs}",
+            runs=runs, laws=laws, config=ROOT / "configs" / "gauss-markov.toml")
+    table2 = fly("all-laws", f"entryguide montecarlo --law all --runs {OPTS.runs}", runs=OPTS.runs, laws=laws)
+    text = header("gauss-markov", "Table 2 with a density shape (`configs/gauss-markov.toml`)", [f, table2],
+                  "`configs/gauss-markov.toml` is the paper's campaign (Table 2 factors, its continuous loop) with a "
+                  "Gauss-Markov density perturbation in altitude on top of the constant density factor (10 % "
+                  "1-sigma, 10 km correlation length): a density error no constant ratio represents. The draws "
+                  "of the four Table 2 factors are those of [all-laws](all-laws.md), run for run.")
+    text += f"\n{per_law_table(f, laws, STD_COLUMNS)}\n\n{TERMS}\n\n{status_sentence(f)}\n\n"
+    rows = [[law_labels()[law]] + [fmt(x.stat(law, "downrange_excess_km", q)) for x in (table2, f)
+                                   for q in ("median", "p99")] for law in laws]
+    text += ("## The excess over the bound, with and without the density shape\n\n"
+             "Downrange miss beyond the per-draw physical bound (km), on the same Table 2 draws:\n\n")
+    text += table(["law", "Table 2 median", "Table 2 p99", "with the shape: median", "with the shape: p99"], rows)
+    text += "\n\n" + "\n\n".join(excess_sentences(f)) + "\n\n"
+    sent = []
+    for law in ("apollo", "fnpeg"):
+        if law in laws:
+            sent.append(f"`{law}`'s excess median / p99 is {fmt(f.stat(law, 'downrange_excess_km', 'median'))} / "
+                        f"{fmt(f.stat(law, 'downrange_excess_km', 'p99'))} km with the density shape, against "
+                        f"{fmt(table2.stat(law, 'downrange_excess_km', 'median'))} / "
+                        f"{fmt(table2.stat(law, 'downrange_excess_km', 'p99'))} km on Table 2's draws alone.")
+    text += " ".join(sent) + (" With the density shape `fnpeg`'s model (above) is wrong in a way its two constant "
+                              "ratios cannot absorb; the change of its excess between the two columns measures what "
+                              "that costs.\n")
+    write("gauss-markov", text)
+
+
 def page_sensitivity() -> None:
     n = OPTS.sobol_n
     cfg_src = (ROOT / "configs" / "mars-realistic.toml").read_text()
@@ -619,7 +650,7 @@ def main(argv=None) -> int:
     t0, c0 = time.perf_counter(), time.process_time()
     for page in OPTS.page or PAGES:
         t = time.perf_counter()
-        {"paper": page_paper, "all-laws": page_all_laws, "flight": page_flight, "realistic": page_realistic,
+        {"paper": page_paper, "all-laws": page_all_laws, "flight": page_flight, "realistic": page_realistic, "gauss-markov": page_gauss_markov,
          "sensitivity": page_sensitivity}[page]()
         print(f"[make_docs] {page}: {time.perf_counter() - t:.0f} s", flush=True)
     print(f"[make_docs] total {time.perf_counter() - t0:.0f} s wall, this process {time.process_time() - c0:.0f} s CPU "
