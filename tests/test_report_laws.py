@@ -88,3 +88,14 @@ def test_sensitivity_ranking_and_excess_figure_are_in_the_report(flight_report):
     assert all(r[2].startswith("SRC") for r in rows[1:])
     assert "fig10_excess.png" in md and (flight_report / "fig10_excess.png").read_bytes()[:4] == b"\x89PNG"
     assert "The paper's claims against this campaign" in md  # both paper laws flew
+
+
+def test_a_laws_reading_of_its_numbers_stands_beside_its_statistics(flight_report):
+    """fnpeg's and apollo's specifications say what their statistics mean; the report prints it, after Table 3."""
+    md = (flight_report / "report.md").read_text()
+    table3 = md.index("## Monte Carlo statistics (Table 3 layout)")
+    reading = md.index("Reading these numbers: ")
+    assert reading > table3
+    assert "`fnpeg`: its predictor is structurally the plant's model" in md
+    assert "`apollo`: its range prediction is linear about the nominal trajectory" in md
+    assert "`nussbaum`:" not in md[reading:].split("\n")[0]  # a law without a reading says nothing

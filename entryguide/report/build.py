@@ -123,6 +123,9 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
         s = summary[summary["law"] == law].iloc[0]
         rows.append([law_heading(law), str(s["n_runs"])] + [str(s[f"n_{x}"]) for x in CAMPAIGN_STATUSES])
     b.append(Block("table", rows=rows))
+    readings = [(law, registry.get(law).law.reading) for law in laws if registry.get(law).law.reading]
+    if readings:  # what a law's statistics mean, in its own words (its specification's ``reading``)
+        b.append(Block("p", "Reading these numbers: " + " ".join(f"`{law}`: {text}" for law, text in readings)))
 
     if len(laws) > 1:
         b.append(Block("h2", "Paired differences between laws"))

@@ -151,4 +151,7 @@ LAW = Law(
     table_builder="entryguide.apollo_table:build_apollo_table",
     parameters=PARAMETERS,
     diagnostics=DIAGNOSTICS,
+    reading=("its range prediction is linear about the nominal trajectory, and with lod_source = \"nominal\" (as MSL "
+             "flew it) it turns its L/D command into a bank with the nominal L/D: most of its misses beyond the bound "
+             "come from that choice, not from the linearisation (lod_source = \"sensed\": docs/laws/apollo.md)."),
 )

@@ -121,6 +121,7 @@ class Law:
     color: str | None = None  #: its colour in figures (None: the next free one)
     tuning: Tuning | None = None  #: its knobs for the equal tuning (None: not tuned)
     default_campaign: bool = False  #: flown by default (the built-in configuration's laws)
+    reading: str = ""  #: what its statistics mean (e.g. where its model is the plant's), shown beside them in reports
 
 
 def _slot(first: int, names, name: str, what: str) -> int:

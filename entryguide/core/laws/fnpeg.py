@@ -340,4 +340,9 @@ LAW = Law(
     states=STATES,
     diagnostics=DIAGNOSTICS,
     derived_default=derived_default,
+    reading=("its predictor is structurally the plant's model (the same longitudinal equations and exponential "
+             "density, the nominal vehicle scaled by two ratios); under constant plant factors (Table 2, "
+             "configs/flight.toml) its filters converge to the true ratios and the predictor becomes exact, so its "
+             "small miss there shows a predictor-corrector with a perfect model, not its miss when the model is "
+             "wrong (docs/results/realistic.md, docs/results/gauss-markov.md)."),
 )
