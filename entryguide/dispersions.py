@@ -20,13 +20,16 @@ import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from entryguide.core import layout as ly
 from entryguide.errors import ConfigError
 from entryguide.model import DISPERSED, AtmospherePerturbation, Config, Sensors
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd  # loaded by the functions that make or read tables: checking a configuration needs none
 
 SEED_SCALE = float(2**53)  # a uniform draw u in (0, 1) gives the seed floor(u 2^53)
 ATMOSPHERE_SEED = "atmosphere_seed"
@@ -134,14 +137,16 @@ def values_from_unit(u: np.ndarray, d, unit: str = "pct", kind: str = "factor") 
 
     ``kind`` "factor": 1 + deviation/100 from a deviation in %; "offset": the value in ``unit``.
     """
-    from scipy.stats import norm, truncnorm
-
     low, high, mean, sigma = (getattr(d, f"{k}_{unit}") for k in ("low", "high", "mean", "sigma"))
     if d.distribution == "uniform":
         value = low + u * (high - low)
     elif d.distribution == "normal":
+        from scipy.stats import norm
+
         value = norm.ppf(u, loc=mean, scale=sigma)
     else:
+        from scipy.stats import truncnorm
+
         a = (low - mean) / sigma
         b = (high - mean) / sigma
         value = truncnorm.ppf(u, a, b, loc=mean, scale=sigma)
@@ -155,6 +160,8 @@ def seeds_from_unit(u: np.ndarray) -> np.ndarray:
 
 def sample_draws(config: Config) -> pd.DataFrame:
     """The campaign's draws: run, seed and one column per applied value (the same for every law: paired)."""
+    import pandas as pd
+
     dims = dimensions(config)
     u, seeds = unit_draws(config.montecarlo, len(dims))
     df = pd.DataFrame({"run": np.arange(config.montecarlo.runs, dtype=np.int64), "seed": seeds})
@@ -238,6 +245,7 @@ def read_profiles(path: str, where: str = "") -> Profiles:
     on a uniform grid of the file's smallest altitude spacing.  Errors are ConfigErrors
     naming the file and what is wrong.
     """
+    import pandas as pd
 
     field = "atmosphere.perturbation.file"
     p = Path(path)
@@ -314,6 +322,8 @@ def run_parameters(prm: np.ndarray, draws: pd.DataFrame | np.ndarray, model: Dis
     ``draws``: a draws table (its value columns are applied, the rest ignored) or, as a
     shorthand, an (n, 4) matrix of mass, density, C_L, C_D factors.
     """
+    import pandas as pd
+
     if isinstance(draws, RunInputs):
         draws, model = draws.draws, draws.model if model is None else model
     model = model or DispersionModel()

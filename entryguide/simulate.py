@@ -9,9 +9,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from entryguide import laws as law_registry
 from entryguide.core import layout as ly
@@ -19,6 +19,9 @@ from entryguide.core.loop import fly, fly_batch
 from entryguide.deploy import in_box, speed_of_sound_ms
 from entryguide.model import Factors, Setup, cos_bank_max, initial_state, parameter_vector
 from entryguide.reference import Reference, build_reference
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd  # loaded where a table is made: a flight without a trajectory needs none
 
 NO_TABLE = np.zeros((1, 1))  # the law table of a law that has none
 STANDARD_GRAVITY = 9.80665  # m/s^2: decelerations in Earth g (CGPM 1901)
@@ -183,6 +186,8 @@ def trajectory_frame(setup: Setup, rows: np.ndarray, law: str) -> pd.DataFrame:
     reversals, else 1) with the lateral sign; ``demand`` is the law's cos(sigma) before that
     limit.  The law's own states and diagnostics follow, named by its module.
     """
+    import pandas as pd
+
     st = lambda i: rows[:, 1 + i]  # noqa: E731
     aux = lambda i: rows[:, ly.R_AUX0 + i]  # noqa: E731
     cos_bank = np.clip(aux(ly.A_COS_BANK), -1.0, 1.0)
@@ -263,6 +268,8 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
         ref_table, ref_dt = ref.table, ref.dt_s
     prm = parameter_vector(setup, law, factors, params, ref_dt=ref_dt)
     if draws is not None:
+        import pandas as pd
+
         from entryguide.dispersions import run_parameters
 
         row = draws if isinstance(draws, pd.DataFrame) else pd.DataFrame([dict(draws)])
