@@ -8,15 +8,25 @@ downrange of Table 1 at V_f.  Along that trajectory the table holds
 D* (Eq. 6b), dD*/dt = p (Eq. 13) and d2D*/dt2 = f + g0 cos(sigma) (Eq. 14),
 evaluated from the nominal states (exact for the nominal plant, where the
 uncertainty terms vanish), not by differencing samples.
+
+The design is an optimisation (tens of flights); a designed reference is kept on disk
+beside the compiled kernels and read back on the next call with the same set-up
+(:func:`stored_path`: keyed by everything that defines it), bit for bit the same.
 """
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
 from dataclasses import dataclass, replace
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
 
+from entryguide import _jit
 from entryguide.errors import ConfigError
 from entryguide.core import layout as ly
 from entryguide.core.atmosphere import gravity
@@ -108,6 +118,8 @@ def design_bank_profile(setup: Setup, dt: float) -> tuple[float, float, float, f
             return np.array([1e3, 1e3])
         return np.array(terminal_errors_km(setup, out))
 
+    from scipy.optimize import least_squares  # only a design needs scipy (a stored one does not)
+
     best = None
     for guess in ((60.0, 60.0), (90.0, 30.0), (30.0, 90.0)):
         sol = least_squares(residual, guess, bounds=([0.0, 0.0], [180.0, 180.0]), xtol=1e-12, ftol=1e-12, gtol=1e-12)
@@ -152,12 +164,23 @@ def reference_setup(setup: Setup) -> Setup:
 
 
 def build_reference(setup: Setup) -> Reference:
-    """Design the bank profile and tabulate the reference on a grid of half the RK4 step."""
+    """The reference of ``setup``: read from the store when it was designed before, else designed (and stored)."""
     return _build_reference_cached(reference_setup(setup))
 
 
 @lru_cache(maxsize=8)
 def _build_reference_cached(setup: Setup) -> Reference:
+    key = design_key(setup)
+    path = stored_path(key)
+    ref = read_stored(path, key, setup)
+    if ref is None:
+        ref = design(setup)
+        write_stored(path, key, ref)
+    return ref
+
+
+def design(setup: Setup) -> Reference:
+    """Design the bank profile and tabulate the reference on a grid of half the RK4 step (the store unread)."""
     ref_dt = 0.5 * setup.numerics.step_s
     hi, lo, _, _ = design_bank_profile(setup, ref_dt)
     _, out, _ = _fly_linear(setup, hi, lo, ref_dt, record=False)
@@ -179,6 +202,72 @@ def _build_reference_cached(setup: Setup) -> Reference:
             f"{REFERENCE_TOLERANCE_KM * 1e3:g} m (best miss: downrange {de:+.3f} km, altitude {ae:+.3f} km); "
             "check [entry], [targets], [vehicle] and [planet]")
     return Reference(ref_dt, tabulate(setup, grid, prm), hi, lo, de, ae, float(out[ly.O_T_FINAL]))
+
+
+# ------------------------------------------------------ the stored designs ----
+# A design is a pure function of the reference set-up, the kernels that fly it, the Python code that
+# builds their arrays and runs the optimiser, and the optimiser's version: the key hashes all of them.
+
+#: the Python side of a design, beside the kernels (whose sources the kernel cache key covers)
+DESIGN_SOURCES = ("reference.py", "model.py", "laws.py")
+#: the stored scalars, in order
+STORED_SCALARS = ("dt_s", "bank_high_deg", "bank_low_deg", "downrange_error_km", "altitude_error_km", "t_final_s")
+
+
+def design_key(setup: Setup) -> str:
+    """SHA-256 (hex) of everything that defines the design of ``setup`` (a :func:`reference_setup`)."""
+    import numba
+    import scipy  # numba has imported it already; its optimize module is not loaded here
+
+    h = hashlib.sha256()
+    h.update(json.dumps(dataclasses.asdict(setup), sort_keys=True, default=repr).encode())
+    h.update(f"\0{_jit.cache_key()}\0scipy {scipy.__version__}\0jit {not numba.config.DISABLE_JIT}".encode())
+    for name in DESIGN_SOURCES:
+        h.update(b"\0" + (_jit.PACKAGE_DIR / name).read_bytes())
+    return h.hexdigest()
+
+
+def stored_path(key: str) -> Path:
+    """Where the design of ``key`` is kept: ``references/`` in the compiled-kernel cache folder."""
+    return _jit.cache_dir() / "references" / f"{key[:32]}.npz"
+
+
+def read_stored(path: Path, key: str, setup: Setup) -> Reference | None:
+    """The stored design at ``path`` if it is whole and is the design of ``key``; None otherwise (never raises)."""
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            stored_key, table, scalars = str(f["key"]), f["table"], f["scalars"]
+    except Exception:  # missing, unreadable or damaged: designed again
+        return None
+    if (stored_key != key or table.dtype != np.float64 or table.ndim != 2 or table.shape[0] < 2
+            or table.shape[1] != ly.N_REF or not np.all(np.isfinite(table))
+            or scalars.dtype != np.float64 or scalars.shape != (len(STORED_SCALARS),)
+            or not np.all(np.isfinite(scalars)) or scalars[0] != 0.5 * setup.numerics.step_s
+            or max(abs(scalars[3]), abs(scalars[4])) > REFERENCE_TOLERANCE_KM):
+        return None
+    dt, hi, lo, de, ae, tf = (float(x) for x in scalars)
+    return Reference(dt, np.ascontiguousarray(table), hi, lo, de, ae, tf)
+
+
+def write_stored(path: Path, key: str, ref: Reference) -> None:
+    """Keep ``ref`` at ``path`` (written to a temporary name and renamed); nothing when it cannot be written."""
+    scalars = np.array([getattr(ref, name) for name in STORED_SCALARS], dtype=np.float64)
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".tmp")
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, key=np.array(key), table=ref.table, scalars=scalars)
+        os.replace(tmp, path)
+        tmp = None
+    except OSError:
+        pass  # no writable cache folder: the next call designs again
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
 
 
 def reference_final_bank_deg(setup: Setup) -> float:

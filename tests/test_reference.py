@@ -1,7 +1,11 @@
-"""The designed reference: hits Table 1's terminal state; its table is consistent and exportable."""
+"""The designed reference: hits Table 1's terminal state; its table is consistent and exportable; the stored
+design is the design, bit for bit, and a damaged one is never used."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
+import entryguide.reference as rf
 from entryguide.core import layout as ly
 from entryguide.core.reference import reference_at
 from entryguide.simulate import fly_entry
@@ -60,3 +64,95 @@ def test_reference_rates_are_derivatives_of_the_interpolants(reference):
         # the interpolated D* has (almost) the tabulated rate as slope: within the interpolation error
         assert rate == pytest.approx(lo[1], rel=1e-3, abs=1e-9)
     assert reference_rates(-1.0, tab, dt) == (0.0, 0.0) and reference_rates(1e6, tab, dt) == (0.0, 0.0)
+
+
+# --------------------------------------------------------------- the store -----
+
+def _same(a, b) -> bool:
+    """Whether two references are equal bit for bit: every stored scalar and the table's bytes."""
+    bits = lambda x: np.float64(x).tobytes()  # noqa: E731
+    return (a.table.dtype == b.table.dtype and a.table.shape == b.table.shape
+            and a.table.tobytes() == b.table.tobytes()
+            and all(bits(getattr(a, name)) == bits(getattr(b, name)) for name in rf.STORED_SCALARS))
+
+
+@pytest.fixture
+def store(tmp_path, monkeypatch):
+    """The store of designed references in an empty folder of its own."""
+    folder = tmp_path / "references"
+    monkeypatch.setattr(rf, "stored_path", lambda key: folder / f"{key[:32]}.npz")
+    return folder
+
+
+def _no_flying(*args, **kwargs):
+    raise AssertionError("a stored design must not be flown again")
+
+
+def test_a_stored_design_is_the_fresh_design_bit_for_bit(setup, store, monkeypatch):
+    bare = rf.reference_setup(setup)
+    fresh = rf.design(bare)
+    designed = rf._build_reference_cached.__wrapped__(bare)  # not in the store yet: designed and stored
+    assert _same(designed, fresh)
+    assert len(list(store.glob("*.npz"))) == 1 and not list(store.glob("*.tmp"))
+    monkeypatch.setattr(rf, "fly", _no_flying)
+    read = rf._build_reference_cached.__wrapped__(bare)  # read back, nothing flown
+    assert _same(read, fresh) and read.table.flags.c_contiguous
+
+
+def _damage(path, how: str, key: str) -> None:
+    with np.load(path) as good:
+        table, scalars = good["table"], good["scalars"]
+    if how == "garbage":
+        path.write_bytes(b"not a design")
+    elif how == "truncated":
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    elif how == "nan":
+        table = table.copy()
+        table[7, ly.REF_DRAG] = np.nan
+        np.savez(path, key=np.array(key), table=table, scalars=scalars)
+    elif how == "columns":
+        np.savez(path, key=np.array(key), table=table[:, :2], scalars=scalars)
+    elif how == "step":
+        np.savez(path, key=np.array(key), table=table, scalars=np.r_[2.0 * scalars[0], scalars[1:]])
+    elif how == "other key":
+        np.savez(path, key=np.array("0" * 64), table=table, scalars=scalars)
+    elif how == "pickled":
+        np.savez(path, key=np.array([key], dtype=object), table=table, scalars=scalars)
+
+
+@pytest.mark.parametrize("how", ["garbage", "truncated", "nan", "columns", "step", "other key", "pickled"])
+def test_a_damaged_stored_design_is_never_trusted(setup, reference, store, how):
+    bare = rf.reference_setup(setup)
+    key = rf.design_key(bare)
+    path = rf.stored_path(key)
+    rf.write_stored(path, key, reference)
+    assert _same(rf.read_stored(path, key, bare), reference)
+    _damage(path, how, key)
+    assert rf.read_stored(path, key, bare) is None
+
+
+def test_a_damaged_stored_design_is_designed_again_and_replaced(setup, reference, store):
+    bare = rf.reference_setup(setup)
+    key = rf.design_key(bare)
+    path = rf.stored_path(key)
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b"PK\x03\x04 damaged")
+    assert _same(rf._build_reference_cached.__wrapped__(bare), reference)
+    assert _same(rf.read_stored(path, key, bare), reference)  # the damaged file was replaced
+
+
+def test_a_store_that_cannot_be_written_is_passed_over(setup, reference, tmp_path):
+    blocked = tmp_path / "a-file"
+    blocked.write_text("")
+    rf.write_stored(blocked / "references" / "x.npz", "0" * 64, reference)  # no folder can be made there
+    assert rf.read_stored(blocked / "references" / "x.npz", "0" * 64, rf.reference_setup(setup)) is None
+
+
+def test_the_key_holds_what_the_design_depends_on(setup):
+    key = rf.design_key(rf.reference_setup(setup))
+    faster = replace(setup, entry=replace(setup.entry, speed_kms=setup.entry.speed_kms * (1 + 1e-12)))
+    assert rf.design_key(rf.reference_setup(faster)) != key
+    finer = replace(setup, numerics=replace(setup.numerics, step_s=0.1))
+    assert rf.design_key(rf.reference_setup(finer)) != key
+    sampled = replace(setup, guidance=replace(setup.guidance, cycle_s=0.5))  # not flown by the design
+    assert rf.design_key(rf.reference_setup(sampled)) == key
