@@ -29,9 +29,14 @@ Here every function is cached under ``<root>/entryguide/<key>/`` where
   found by globbing) and of the Python, numba, llvmlite and NumPy versions.
 
 Any change to a kernel file, or an upgrade, gives a new key: the first run
-compiles once (a cold start of `single` takes 9-10 s, a warm one 2-3 s).  Only the
-:data:`KEEP_KEYS` most recently used key folders are kept.  When no cache
-folder can be written, the kernels compile in memory on every run.
+compiles once (about a minute; ``scripts/bench_laws.py --compile-only``), later ones
+load the machine code (``scripts/bench_startup.py``).  Only the :data:`KEEP_KEYS` most
+recently used key folders are kept; the designed references (:mod:`entryguide.reference`)
+are kept in them too.  When no cache folder can be written, the kernels compile in
+memory on every run.
+
+Loading cached machine code skips numba's refresh of the target context (see
+``_KeyedFunctionCache.load_overload``): half a second of every start that only compiling needs.
 
 Setting ``NUMBA_DISABLE_JIT=1`` runs every kernel as plain Python.
 """
@@ -50,6 +55,7 @@ import numba.core.event
 from numba.core import caching
 from numba.core.dispatcher import Dispatcher
 from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba.core.runtime import rtsys
 
 __all__ = ["njit", "cache_key", "cache_dir", "kernel_sources", "PACKAGE_DIR"]
 
@@ -174,6 +180,28 @@ class _KeyedCacheImpl(caching.CompileResultCacheImpl):
 
 class _KeyedFunctionCache(caching.FunctionCache):
     _impl_class = _KeyedCacheImpl
+
+    def load_overload(self, sig, target_context):
+        """The cached machine code of ``sig``, or None; the target context is not refreshed first.
+
+        numba's own ``load_overload`` first refreshes the context: it imports and installs every
+        lowering registry (and, through ``numba.np.arraymath``, scipy.linalg to probe for BLAS),
+        about half a second of every start-up that only compiling needs.  Loading machine code
+        needs the runtime (NRT) of the kernels that allocate, initialised here as the refresh
+        would; numba refreshes the context itself before any compile (``CompilerBase``) and on
+        a lowering miss (``BaseContext.get_function``).  Checked on the numba versions of
+        :data:`QUICK_LOAD_NUMBA`; any other takes numba's own path.
+        """
+        if not _QUICK_LOAD:
+            return super().load_overload(sig, target_context)
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+
+#: numba versions (major, minor) whose cached kernels load without a refresh of the target context
+QUICK_LOAD_NUMBA = ((0, 68),)
+_QUICK_LOAD = tuple(numba.version_info.short) in QUICK_LOAD_NUMBA
 
 
 _WARNED = []
