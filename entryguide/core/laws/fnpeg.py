@@ -37,6 +37,12 @@ down when sigma_0 = 180 deg - sigma_min still overshoots.  The demand is cos(sig
 over the cycle.  When the first prediction of a cycle fails (non-finite, skip-out, beyond the
 time limit), the profile of the last solution is flown at the current energy; a failed trial
 point later in the corrector is treated as no improvement (step halving).
+
+The predictor takes its drag ratio as a *ratio model* (k_far, k_near, h_near, l_decay, b), the
+ratio at altitude h being k_far exp(b (h_near - h)) + (k_near - k_far) exp(-|h - h_near| / l_decay)
+(:func:`density_ratio`): a trend through k_far at h_near, and the ratio k_near sensed at h_near
+relaxing to it; FNPEG flies the constant one, k_far = k_near = k_D and b = 0
+(:func:`constant_ratio`), ``fnpeg_adaptive`` an identified one on the same predictor and corrector.
 """
 import math
 
@@ -129,9 +135,30 @@ def profile_bank(e, e0, ef, sigma0, sigmaf):
 
 
 @njit
-def predictor_rates(r, v, gam, e0, ef, sigma0, sigmaf, k_drag, k_lod, prm):
+def constant_ratio(k_drag):
+    """The ratio model of a constant drag ratio k_D (FNPEG's): (k_far, k_near, h_near, l_decay, b)."""
+    return (k_drag, k_drag, 0.0, 1.0, 0.0)
+
+
+@njit
+def density_ratio(altitude, ratio):
+    """The predictor's drag ratio at ``altitude`` (m) under the ratio model ``ratio``, -.
+
+    k_far exp(b (h_near - h)) + (k_near - k_far) exp(-|h - h_near| / l_decay): a trend of
+    d ln k / d(-h) = b (1/m) through k_far at h_near, and the ratio k_near at h_near relaxing to it
+    over l_decay (m); exactly k_far when k_near == k_far and b == 0 (FNPEG's constant ratio).
+    """
+    k_far, k_near, h_near, decay, slope = ratio
+    if k_near == k_far and slope == 0.0:
+        return k_far
+    trend = k_far * math.exp(slope * (h_near - altitude)) if slope != 0.0 else k_far
+    return trend + (k_near - k_far) * math.exp(-abs(altitude - h_near) / decay)
+
+
+@njit
+def predictor_rates(r, v, gam, e0, ef, sigma0, sigmaf, ratio, k_lod, prm):
     """(dr, dv, dgamma, ds)/dt of the on-board model flying the bank profile (Eq. 4a, 4d, 4e, 5); SI."""
-    drag = model_drag(r, v, prm, k_drag)  # Eq. (6b), (7) with the estimated ratio
+    drag = model_drag(r, v, prm, density_ratio(r - prm[ly.P_R0], ratio))  # Eq. (6b), (7) with the estimated ratio
     lift = drag * prm[ly.P_LOD] * k_lod
     g = gravity(r, prm[ly.P_MU])
     bank = profile_bank(energy(r, v, prm[ly.P_MU]), e0, ef, sigma0, sigmaf)
@@ -153,9 +180,10 @@ def _crossing(p0, p1, m0, m1, h, level):
 
 
 @njit
-def predict(r, v, gam, s, sigma0, e0, ef, sigmaf, k_drag, k_lod, step, t_left, prm):
+def predict(r, v, gam, s, sigma0, e0, ef, sigmaf, ratio, k_lod, step, t_left, prm):
     """Fly the on-board model from (r, v, gamma, s) with the profile of sigma0 to V_f.
 
+    ``ratio``: the drag-ratio model (:func:`density_ratio`), ``k_lod`` the L/D ratio.
     RK4 at the fixed ``step`` (s) for at most ``t_left`` s.  Returns (downrange at the end
     (m), status PRED_*, RK4 steps taken).  The end at V_f (or on the ground) is located
     inside the last step by cubic Hermite interpolation.
@@ -165,22 +193,22 @@ def predict(r, v, gam, s, sigma0, e0, ef, sigmaf, k_drag, k_lod, step, t_left, p
     r_top = r0 + prm[ly.P_H_INTERFACE]
     h = step
     n_max = int(t_left / h) + 1
-    dr, dv, dg, ds = predictor_rates(r, v, gam, e0, ef, sigma0, sigmaf, k_drag, k_lod, prm)
+    dr, dv, dg, ds = predictor_rates(r, v, gam, e0, ef, sigma0, sigmaf, ratio, k_lod, prm)
     for n in range(n_max):
         a_r, a_v, a_g, a_s = dr, dv, dg, ds
         b_r, b_v, b_g, b_s = predictor_rates(r + 0.5 * h * a_r, v + 0.5 * h * a_v, gam + 0.5 * h * a_g,
-                                             e0, ef, sigma0, sigmaf, k_drag, k_lod, prm)
+                                             e0, ef, sigma0, sigmaf, ratio, k_lod, prm)
         c_r, c_v, c_g, c_s = predictor_rates(r + 0.5 * h * b_r, v + 0.5 * h * b_v, gam + 0.5 * h * b_g,
-                                             e0, ef, sigma0, sigmaf, k_drag, k_lod, prm)
+                                             e0, ef, sigma0, sigmaf, ratio, k_lod, prm)
         d_r, d_v, d_g, d_s = predictor_rates(r + h * c_r, v + h * c_v, gam + h * c_g,
-                                             e0, ef, sigma0, sigmaf, k_drag, k_lod, prm)
+                                             e0, ef, sigma0, sigmaf, ratio, k_lod, prm)
         r1 = r + h / 6.0 * (a_r + 2.0 * b_r + 2.0 * c_r + d_r)
         v1 = v + h / 6.0 * (a_v + 2.0 * b_v + 2.0 * c_v + d_v)
         g1 = gam + h / 6.0 * (a_g + 2.0 * b_g + 2.0 * c_g + d_g)
         s1 = s + h / 6.0 * (a_s + 2.0 * b_s + 2.0 * c_s + d_s)
         if not (math.isfinite(r1) and math.isfinite(v1) and math.isfinite(g1) and math.isfinite(s1)) or v1 <= 0.0:
             return s, PRED_NONFINITE, n + 1
-        dr, dv, dg, ds = predictor_rates(r1, v1, g1, e0, ef, sigma0, sigmaf, k_drag, k_lod, prm)
+        dr, dv, dg, ds = predictor_rates(r1, v1, g1, e0, ef, sigma0, sigmaf, ratio, k_lod, prm)
         if v1 <= vf or r1 <= r0:
             if v1 <= vf:
                 th = _crossing(v, v1, a_v, dv, h, vf)
@@ -201,10 +229,10 @@ def predict(r, v, gam, s, sigma0, e0, ef, sigmaf, k_drag, k_lod, step, t_left, p
 
 
 @njit
-def _miss(sigma0, meas, prm, y, e0, ef, t_left):
-    """Predicted miss z = s(V_f) - s_target for the profile of sigma0, m (nan: the prediction failed)."""
+def _miss(sigma0, meas, prm, y, e0, ef, t_left, ratio):
+    """Predicted miss z = s(V_f) - s_target for the profile of sigma0 under the drag-ratio model, m (nan: failed)."""
     s_end, status, steps = predict(meas[ly.M_R], meas[ly.M_V], meas[ly.M_GAMMA], meas[ly.M_S], sigma0, e0, ef,
-                                   prm[P_BANK_FINAL], y[Y_KD], y[Y_KLD], prm[P_STEP], t_left, prm)
+                                   prm[P_BANK_FINAL], ratio, y[Y_KLD], prm[P_STEP], t_left, prm)
     y[Y_PREDICTIONS] += 1.0
     y[Y_STEPS] += steps
     if status == PRED_VF or status == PRED_GROUND:
@@ -214,20 +242,34 @@ def _miss(sigma0, meas, prm, y, e0, ef, t_left):
 
 
 @njit
+def nominal_drag(meas, prm):
+    """D_model(r, v): the nominal vehicle's drag in the nominal atmosphere at the navigated state (Eq. 6b, 7), m/s^2."""
+    return model_drag(meas[ly.M_R], meas[ly.M_V], prm, 1.0)
+
+
+@njit
+def filters_update(meas, prm):
+    """Whether the ratio filters update at this measurement: the sensed drag is at least ``filter_drag_ms2``."""
+    drag = meas[ly.M_DRAG]
+    return not (drag < prm[P_FILTER_DRAG] or drag <= 0.0)
+
+
+@njit
 def update_filters(meas, prm, y):
     """Fading-memory estimates of the drag and L/D ratios from sensed against modelled D and L."""
-    drag = meas[ly.M_DRAG]
-    if drag < prm[P_FILTER_DRAG] or drag <= 0.0:
+    if not filters_update(meas, prm):
         return
+    drag = meas[ly.M_DRAG]
     beta = prm[P_BETA]
-    drag_model = model_drag(meas[ly.M_R], meas[ly.M_V], prm, 1.0)
-    y[Y_KD] = beta * y[Y_KD] + (1.0 - beta) * drag / drag_model
+    y[Y_KD] = beta * y[Y_KD] + (1.0 - beta) * drag / nominal_drag(meas, prm)
     y[Y_KLD] = beta * y[Y_KLD] + (1.0 - beta) * (meas[ly.M_LIFT] / drag) / prm[ly.P_LOD]
 
 
 @njit
-def correct(meas, prm, y, e0, ef, t_left):
+def correct(meas, prm, y, e0, ef, t_left, ratio):
     """Newton-secant with step halving on z(sigma_0) = 0, warm-started from the last solution.
+
+    The predictions fly the drag-ratio model ``ratio`` (:func:`density_ratio`) and the L/D ratio y[Y_KLD].
 
     Returns (sigma_0, miss z at it (m), predictions used, saturation: +1 short at the
     lift-up limit, -1 long at the lift-down limit, 0 otherwise).  sigma_0 is nan when no
@@ -238,7 +280,7 @@ def correct(meas, prm, y, e0, ef, t_left):
     tol = prm[P_TOL]
     budget = int(prm[P_MAX_PRED])
     sa = min(max(y[Y_SIGMA0], lo), hi)
-    za = _miss(sa, meas, prm, y, e0, ef, t_left)
+    za = _miss(sa, meas, prm, y, e0, ef, t_left, ratio)
     used = 1
     if not math.isfinite(za):
         return math.nan, math.nan, used, 0.0
@@ -246,7 +288,7 @@ def correct(meas, prm, y, e0, ef, t_left):
     while abs(za) > tol and used < budget:
         if not slope < 0.0:  # no usable slope: a finite difference toward the interior
             sb = sa + FD_STEP if sa + FD_STEP <= hi else sa - FD_STEP
-            zb = _miss(sb, meas, prm, y, e0, ef, t_left)
+            zb = _miss(sb, meas, prm, y, e0, ef, t_left, ratio)
             used += 1
             if not (math.isfinite(zb) and (zb - za) / (sb - sa) < 0.0):
                 break  # no descent direction: keep sa
@@ -259,7 +301,7 @@ def correct(meas, prm, y, e0, ef, t_left):
             break  # at a bank limit and pushed outwards: the target is out of reach on that side
         accepted = False
         while used < budget:
-            zn = _miss(sn, meas, prm, y, e0, ef, t_left)
+            zn = _miss(sn, meas, prm, y, e0, ef, t_left, ratio)
             used += 1
             if math.isfinite(zn):
                 secant = (zn - za) / (sn - sa)
@@ -296,8 +338,8 @@ def command(t, y, meas, prm, tab, aux):
 
 
 @njit
-def cycle(t, y, meas, prm, tab, aux):
-    """One guidance cycle: filters, then the corrector; returns the cos(sigma_0) demand to hold."""
+def begin_cycle(meas, prm, y):
+    """The first part of a cycle: the states initialised at the first one, the cycle counted, the filters updated."""
     if y[Y_CYCLES] == 0.0:
         y[Y_SIGMA0] = prm[P_BANK_FINAL]  # first guess: the final bank
         y[Y_E0] = energy(meas[ly.M_R], meas[ly.M_V], prm[ly.P_MU])
@@ -306,10 +348,15 @@ def cycle(t, y, meas, prm, tab, aux):
         y[Y_KLD] = 1.0
     y[Y_CYCLES] += 1.0
     update_filters(meas, prm, y)
+
+
+@njit
+def solve_cycle(t, y, meas, prm, aux, ratio):
+    """The corrector on the predictor with the drag-ratio model ``ratio``, the diagnostics; the demand to hold."""
     e0 = energy(meas[ly.M_R], meas[ly.M_V], prm[ly.P_MU])
     ef = final_energy(prm)
     t_left = prm[ly.P_T_MAX] - t
-    sigma0, miss, used, saturation = correct(meas, prm, y, e0, ef, t_left)
+    sigma0, miss, used, saturation = correct(meas, prm, y, e0, ef, t_left, ratio)
     aux[A_CYCLE_PRED] = used
     aux[A_KD] = y[Y_KD]
     aux[A_KLD] = y[Y_KLD]
@@ -325,6 +372,13 @@ def cycle(t, y, meas, prm, tab, aux):
     aux[A_SIGMA0] = math.degrees(sigma0)
     aux[A_SATURATION] = saturation
     return math.cos(sigma0)
+
+
+@njit
+def cycle(t, y, meas, prm, tab, aux):
+    """One guidance cycle: filters, then the corrector; returns the cos(sigma_0) demand to hold."""
+    begin_cycle(meas, prm, y)
+    return solve_cycle(t, y, meas, prm, aux, constant_ratio(y[Y_KD]))
 
 
 LAW = Law(

@@ -105,7 +105,8 @@ def test_predictor_matches_an_independent_integration_at_fourth_order(setup, whi
     e0, ef = fnpeg.energy(r, v, prm[ly.P_MU]), fnpeg.final_energy(prm)
     errors = []
     for step in (4.0, 2.0, 0.5):
-        s_end, status, _ = fnpeg.predict(r, v, gam, 0.0, sigma0, e0, ef, sigmaf, k_drag, k_lod, step, 1500.0, prm)
+        ratio = fnpeg.constant_ratio(k_drag)
+        s_end, status, _ = fnpeg.predict(r, v, gam, 0.0, sigma0, e0, ef, sigmaf, ratio, k_lod, step, 1500.0, prm)
         assert status == fnpeg.PRED_VF
         errors.append(abs(s_end - exact))
     assert errors[2] < 0.01  # m, at a 0.5 s step (measured below 1 mm)
@@ -120,7 +121,8 @@ def test_predictor_locates_the_ground(setup):
     exact, end = _scipy_downrange(setup, (r, v, gam), math.pi, math.pi, 1.0, 1.0, prm[fnpeg.P_H_FINAL])
     assert end == "ground"
     e0, ef = fnpeg.energy(r, v, prm[ly.P_MU]), fnpeg.final_energy(prm)
-    s_end, status, _ = fnpeg.predict(r, v, gam, 0.0, math.pi, e0, ef, math.pi, 1.0, 1.0, 2.0, 1500.0, prm)
+    ratio = fnpeg.constant_ratio(1.0)
+    s_end, status, _ = fnpeg.predict(r, v, gam, 0.0, math.pi, e0, ef, math.pi, ratio, 1.0, 2.0, 1500.0, prm)
     assert status == fnpeg.PRED_GROUND
     assert s_end == pytest.approx(exact, abs=1.0)  # m
 
@@ -135,7 +137,7 @@ def test_corrector_converges_to_the_root_of_the_independent_model(setup, which, 
     meas = _meas(r, v, gam, s_now)
     y = _law_state(math.radians(170.0), k_drag, k_lod)  # a poor first guess, no slope
     e0, ef = fnpeg.energy(r, v, prm[ly.P_MU]), fnpeg.final_energy(prm)
-    sigma0, miss, used, saturation = fnpeg.correct(meas, prm, y, e0, ef, 1500.0)
+    sigma0, miss, used, saturation = fnpeg.correct(meas, prm, y, e0, ef, 1500.0, fnpeg.constant_ratio(k_drag))
     assert abs(miss) <= prm[fnpeg.P_TOL] and saturation == 0.0
     assert used <= prm[fnpeg.P_MAX_PRED]  # from 170 deg without a slope: 7 predictions
 
@@ -148,7 +150,7 @@ def test_corrector_converges_to_the_root_of_the_independent_model(setup, which, 
     assert math.degrees(abs(sigma0 - root)) < 0.01  # 5 m of miss is about 0.003 deg of sigma_0
     # warm start: at the same state the stored solution and slope need one prediction
     y[fnpeg.Y_SIGMA0] = sigma0
-    _, _, used_again, _ = fnpeg.correct(meas, prm, y, e0, ef, 1500.0)
+    _, _, used_again, _ = fnpeg.correct(meas, prm, y, e0, ef, 1500.0, fnpeg.constant_ratio(k_drag))
     assert used_again == 1
 
 
