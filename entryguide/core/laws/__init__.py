@@ -18,7 +18,7 @@ from entryguide._jit import njit
 from entryguide.core.laws.base import validate
 
 # the registry: a new law adds its module's name here (the laws flown by default first)
-MODULES = ("nussbaum", "hgogl", "open_loop", "linear_bank", "pd_drag", "state_feedback", "eso", "apollo", "fnpeg")
+MODULES = ("nussbaum", "hgogl", "open_loop", "linear_bank", "pd_drag", "state_feedback", "eso", "apollo", "fnpeg", "fnpeg_adaptive")
 LAWS = tuple(validate(importlib.import_module(f"{__name__}.{name}")) for name in MODULES)
 
 
