@@ -423,7 +423,10 @@ _POOL: dict = {}  # in a pool worker: the function and context of its tasks
 
 
 def _init_pool_worker(parent_pid: int, close_fds: tuple[int, ...], fn: Callable, context) -> None:
-    """Initializer of a pool worker: it must not outlive the campaign process, nor hold its folder lock."""
+    """Initializer of a pool worker: it must not outlive the campaign process, nor hold its folder lock, nor answer
+    Ctrl-C itself (the terminal sends SIGINT to the whole process group: the campaign process stops its workers,
+    and a worker waiting for its next chunk would otherwise print a KeyboardInterrupt traceback)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     for fd in close_fds:  # inherited through fork; closing (not unlocking) leaves the parent's lock
         try:
             os.close(fd)
