@@ -39,9 +39,11 @@ Res. 53, 2014 (the paper's ADRC reference; this is the linear form, not necessar
 """
 import math
 
+import numpy as np
+
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.laws.base import Law, Param, parameter_slot, state_slot
+from entryguide.core.laws.base import Law, Param, Tuning, parameter_slot, state_slot
 
 OBSERVER_MULTIPLE = 4.0  # default w_o / w_c
 PARAMETERS = (
@@ -124,6 +126,23 @@ def derivatives(t, y, meas, prm, tab, dy, aux):
     dy[Y_Z3] = dz3
 
 
+def tuned_gains(values, m, r):
+    """Grid point (m, r): w_c m and w_o m r (every bandwidth of the law x m, Gao's scaling; the observer's
+    multiple w_o / w_c x r)."""
+    return {"omega_c_per_s": m * values["omega_c_per_s"], "omega_o_per_s": m * r * values["omega_o_per_s"]}
+
+
+def drag_error_poles(values):
+    """Poles of the drag error's s^2 + kd s + kp = s^2 + 2 w_c s + w_c^2: the double root -w_c, 1/s (the
+    observer's triple pole -w_o is checked against the step by ``check_parameters``)."""
+    wc = values["omega_c_per_s"]
+    return np.array([-wc, -wc])
+
+
+def describe_gains(params):
+    return f"w_c {params['omega_c_per_s']:.4g} 1/s, w_o {params['omega_o_per_s']:.4g} 1/s"
+
+
 LAW = Law(
     name="eso",
     label="ESO feedback linearisation (ADRC)",
@@ -136,4 +155,6 @@ LAW = Law(
     derived_default=derived_default,
     check_parameters=check_parameters,
     observer=True,
+    tuning=Tuning(tuned_gains, drag_error_poles, describe_gains,
+                  "w_c = m w_c0, w_o = m r w_o0 (bandwidth x m, observer multiple w_o / w_c x r)", "observer multiple"),
 )

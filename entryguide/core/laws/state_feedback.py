@@ -22,10 +22,12 @@ every table labels it an idealisation.  Its gains default to those of ``[nussbau
 Source: Yan, He & Wei, Eq. (14), (23); the integral is reset and the feedback switched
 on at ``safeguards.activation_drag_ms2``, as for the paper's law.
 """
+import numpy as np
+
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.guidance import virtual_control_gstar
-from entryguide.core.laws.base import Law, Param, diagnostic_slot, parameter_slot, state_slot
+from entryguide.core.laws.base import Law, Param, Tuning, diagnostic_slot, parameter_slot, state_slot
 
 PARAMETERS = (
     Param("alpha1", None, 0.0, 1e6, "-", "a (omit: [nussbaum] alpha1)", lo_open=True),
@@ -93,6 +95,23 @@ def activate(t, y, meas, prm, tab, aux):
     y[Y_X0] = 0.0
 
 
+def tuned_gains(values, m, r):
+    """Grid point (m, r): eps0 / m (every drag-error pole of Eq. 23 times m), alpha1 times r (the drag-rate gain
+    alpha1/eps0 x r, as HGOGL's k2); alpha2, alpha3 as resolved."""
+    return {"alpha1": r * values["alpha1"], "alpha2": values["alpha2"], "alpha3": values["alpha3"],
+            "eps0": values["eps0"] / m}
+
+
+def drag_error_poles(values):
+    """Poles of s^3 + alpha1/eps0 s^2 + alpha2/eps0^2 s + alpha3/eps0^3 (Eq. 23), 1/s."""
+    e = values["eps0"]
+    return np.roots([1.0, values["alpha1"] / e, values["alpha2"] / e**2, values["alpha3"] / e**3])
+
+
+def describe_gains(params):
+    return f"eps0 {params['eps0']:.4g} s, alpha1 {params['alpha1']:.4g}"
+
+
 LAW = Law(
     name="state-feedback",
     label="State feedback, true drag rate",
@@ -107,4 +126,6 @@ LAW = Law(
     derived_default=derived_default,
     check_parameters=check_parameters,
     uses=("safeguards",),
+    tuning=Tuning(tuned_gains, drag_error_poles, describe_gains,
+                  "eps0 = eps0_0 / m, alpha1 = r alpha1_0 (bandwidth x m, drag-rate gain x r)", "rate gain alpha1"),
 )

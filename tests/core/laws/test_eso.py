@@ -119,3 +119,25 @@ def test_config_rejects_an_observer_too_fast_for_the_step(tmp_path):
         load_config(path)
     path.write_text("[eso]\nomega_o_per_s = 12.0\n")
     assert load_config(path).setup.laws.eso.omega_o_per_s == 12.0
+
+
+# ---------------------------------------------------------------- tuning knobs (entryguide.tuning)
+
+def test_tuning_knobs_scale_both_bandwidths_and_place_the_double_pole(setup):
+    """Grid point (m, r): w_c m, w_o m r (r: the observer's multiple of w_c); the drag-error poles are the roots of
+    s^2 + 2 w_c s + w_c^2 (kd = 2 w_c, kp = w_c^2 of eso_command), written again; (1, 1) is the default exactly."""
+    knobs = eso.LAW.tuning
+    values = law_registry.get("eso").resolved(setup)
+    assert knobs.gains(values, 1.0, 1.0) == {"omega_c_per_s": values["omega_c_per_s"],
+                                            "omega_o_per_s": values["omega_o_per_s"]}
+    for m, r in ((1.0, 1.0), (0.5, 2.0), (3.375, 0.25)):
+        g = knobs.gains(values, m, r)
+        assert g["omega_c_per_s"] == pytest.approx(m * WC, rel=1e-14)
+        assert g["omega_o_per_s"] == pytest.approx(m * r * 4.0 * WC, rel=1e-14)
+        wc = g["omega_c_per_s"]
+        poles = np.asarray(knobs.poles(g))
+        assert len(poles) == 2
+        for s in poles:
+            assert s * s + 2.0 * wc * s + wc * wc == pytest.approx(0.0, abs=1e-15)
+        assert np.allclose(np.poly(poles), [1.0, 2.0 * wc, wc * wc], rtol=1e-14)
+    assert knobs.describe(values) == "w_c 0.2665 1/s, w_o 1.066 1/s"

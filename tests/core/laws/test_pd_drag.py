@@ -54,3 +54,25 @@ def test_drag_above_the_reference_asks_for_more_lift_up(make_meas):
     high = pd_drag.command(0.0, np.zeros(ly.N_STATE), make_meas(M_X1=1.0, **base), prm, NO_TABLE, np.zeros(ly.N_AUX))
     assert high - low == pytest.approx(KP / 0.6, rel=1e-13)
     assert law_registry.get(pd_drag.LAW.name).feedback and law_registry.get(pd_drag.LAW.name).states == ()
+
+
+# ---------------------------------------------------------------- tuning knobs (entryguide.tuning)
+
+def test_tuning_knobs_place_the_poles_of_s2_kd_s_kp():
+    """Grid point (m, r): kp m^2, kd m r; the poles are the roots of s^2 + kd s + kp, written again; m alone scales
+    both poles by m; (1, 1) is the default exactly."""
+    knobs = pd_drag.LAW.tuning
+    values = law_registry.get(pd_drag.LAW.name).resolved(Setup())
+    assert knobs.gains(values, 1.0, 1.0) == {"kp_per_s2": KP, "kd_per_s": KD}
+    for m, r in ((1.0, 1.0), (0.5, 2.0), (2.25, 0.25)):
+        g = knobs.gains(values, m, r)
+        assert g == {"kp_per_s2": pytest.approx(m * m * KP, rel=1e-15), "kd_per_s": pytest.approx(m * r * KD, rel=1e-15)}
+        poles = np.asarray(knobs.poles(g))
+        assert len(poles) == 2
+        for s in poles:  # s^2 + kd s + kp = 0
+            assert abs(s * s + g["kd_per_s"] * s + g["kp_per_s2"]) < 1e-12 * max(1.0, abs(s) ** 2)
+        assert poles.sum().real == pytest.approx(-g["kd_per_s"], rel=1e-12)  # Vieta
+        assert np.prod(poles).real == pytest.approx(g["kp_per_s2"], rel=1e-12)
+    base = np.sort_complex(np.asarray(knobs.poles(values)))
+    assert np.allclose(np.sort_complex(np.asarray(knobs.poles(knobs.gains(values, 3.0, 1.0)))), 3.0 * base, rtol=1e-12)
+    assert knobs.describe(values) == "kp 0.071 1/s^2, kd 0.305 1/s"

@@ -94,3 +94,31 @@ def test_config_rejects_gains_that_are_not_hurwitz(tmp_path):
     path.write_text("[state-feedback]\nalpha1 = 0.1\nalpha2 = 0.2\nalpha3 = 0.03\n")
     with pytest.raises(ConfigError, match=r"state-feedback.alpha1: A0 is not Hurwitz"):
         load_config(path)
+
+
+# ---------------------------------------------------------------- tuning knobs (entryguide.tuning)
+
+def test_tuning_knobs_place_the_poles_of_eq23(setup):
+    """Grid point (m, r): eps0 / m, alpha1 r (alpha2, alpha3 held); the poles are the roots of
+    s^3 + a1/e0 s^2 + a2/e0^2 s + a3/e0^3, written again (Vieta); m alone scales every pole by m; (1, 1) is the
+    default exactly."""
+    knobs = state_feedback.LAW.tuning
+    values = law_registry.get("state-feedback").resolved(setup)
+    assert knobs.gains(values, 1.0, 1.0) == {"alpha1": A1, "alpha2": A2, "alpha3": A3, "eps0": E0}
+    for m, r in ((1.0, 1.0), (0.5, 0.5), (2.25, 4.0)):
+        g = knobs.gains(values, m, r)
+        assert g == {"alpha1": pytest.approx(r * A1, rel=1e-15), "alpha2": A2, "alpha3": A3,
+                     "eps0": pytest.approx(E0 / m, rel=1e-15)}
+        e = g["eps0"]
+        c2, c1, c0 = g["alpha1"] / e, g["alpha2"] / e**2, g["alpha3"] / e**3
+        poles = np.asarray(knobs.poles(g))
+        assert len(poles) == 3
+        for s in poles:
+            assert abs(s**3 + c2 * s**2 + c1 * s + c0) < 1e-12 * max(1.0, abs(s) ** 3)
+        assert poles.sum().real == pytest.approx(-c2, rel=1e-12)
+        assert (poles[0] * poles[1] + poles[0] * poles[2] + poles[1] * poles[2]).real == pytest.approx(c1, rel=1e-12)
+        assert np.prod(poles).real == pytest.approx(-c0, rel=1e-12)
+    base = np.sort_complex(np.asarray(knobs.poles(values)))
+    assert np.allclose(np.sort_complex(np.asarray(knobs.poles(knobs.gains(values, 2.0, 1.0)))), 2.0 * base,
+                       rtol=1e-10)
+    assert knobs.describe(values) == "eps0 6.5 s, alpha1 1.982"
