@@ -1,5 +1,5 @@
-"""The flights a comparison adds to a campaign, sequenced in one place: nominal cases, the ideal loop, each
-study's extras.
+"""The flights a comparison adds to a campaign, sequenced in one place: nominal cases, the equal tuning, the
+ideal loop (at default and at tuned gains), each study's extras.
 
 ``compare-laws`` (``entryguide.run_campaign(report=True)``) and ``report --fly-nominal``
 (``entryguide.build_report(fly_nominal=True)``) both call :func:`fly_extras`, with the campaign's
@@ -12,7 +12,7 @@ from pathlib import Path
 from entryguide.campaign import read_campaign_file
 from entryguide.errors import CampaignError
 from entryguide.io import parquet_metadata, write_parquet
-from entryguide.laws import constant_bank_law
+from entryguide.laws import constant_bank_law, tuned_laws
 from entryguide.model import Setup
 from entryguide.reference import build_reference
 from entryguide.simulate import fly_entry
@@ -73,16 +73,35 @@ def store_ideal_loop(folder: Path, config, fingerprint: str, workers: int = 1) -
     store_variants(folder, flown, variants, nominal, fingerprint, name=IDEAL_LOOP)
 
 
+def tuning_laws(laws) -> list[str]:
+    """The laws a comparison tunes: those that declare knobs (``Law.tuning``), when there are at least two of them
+    (one law alone has nothing to be compared with at equal tuning)."""
+    tunable = tuned_laws(laws)
+    return tunable if len(tunable) >= 2 else []
+
+
 def fly_extras(folder: Path, plan, workers: int, studies=(), say=lambda message: None) -> None:
     """Fly and store everything a comparison report shows beyond the campaign itself, on ``workers`` processes:
-    the nominal flight of every law, the same laws in the ideal loop (for a flight-like loop), and the extra
-    flights of every study that applies to the campaign's laws."""
+    the nominal flight of every law, the equal tuning of the laws that declare knobs (in the campaign's own loop),
+    the same laws in the ideal loop (for a flight-like loop; at the default gains and tuned again in that loop),
+    and the extra flights of every study that applies to the campaign's laws."""
+    from entryguide.tuning import TUNING, TUNING_IDEAL_LOOP, store_tuning
+
     config, laws = plan.config, list(plan.laws)
     say("nominal flights: every law and the reference bank, undispersed")
     store_nominal(folder, config.setup, laws)  # single-case observer epsilon
+    tuned = tuning_laws(laws)
+    if tuned:
+        say(f"equal tuning: the gains of {', '.join(tuned)} searched in this campaign's loop on other draws (seed + 1), "
+            "then flown on the same draws")
+        store_tuning(folder, config, plan.fingerprint, tuned, workers, say, name=TUNING)
     if flight_like(config.setup):
         say("what realism costs: the same laws in the paper's ideal loop, on the same draws")
         store_ideal_loop(folder, config, plan.fingerprint, workers)
+        if tuned:
+            say("what realism costs at tuned gains: the same laws tuned again in the ideal loop")
+            store_tuning(folder, config, plan.fingerprint, tuned, workers, say, loop=ideal_loop_changes(),
+                         name=TUNING_IDEAL_LOOP)
     ctx = ExtrasContext(Path(folder), config, plan.fingerprint, workers, say)
     for study in studies:
         if study.applies(laws):

@@ -41,15 +41,7 @@ class Variant:
 
     def setup(self, base: Setup) -> Setup:
         """``base`` with this variant's changes."""
-        from entryguide.laws import REGISTRY
-
-        setup = base
-        for section, values in self.changes.items():
-            if section in REGISTRY:  # a law's parameters (setup.laws.<law>)
-                setup = setup.with_law(section, **values)
-            else:
-                setup = dataclasses.replace(setup, **{section: dataclasses.replace(getattr(setup, section), **values)})
-        return setup
+        return apply_changes(base, self.changes)
 
     def describe(self) -> str:
         """The changes as text ("-" for none)."""
@@ -57,6 +49,19 @@ class Variant:
             return self.note
         items = [f"{s}.{k} = {v!r}" for s, values in self.changes.items() for k, v in values.items()]
         return "; ".join(items) if items else "-"
+
+
+def apply_changes(base: Setup, changes: dict) -> Setup:
+    """``base`` with ``changes`` ({section: {field: value}}; a law's name for its parameters)."""
+    from entryguide.laws import REGISTRY
+
+    setup = base
+    for section, values in changes.items():
+        if section in REGISTRY:  # a law's parameters (setup.laws.<law>)
+            setup = setup.with_law(section, **values)
+        else:
+            setup = dataclasses.replace(setup, **{section: dataclasses.replace(getattr(setup, section), **values)})
+    return setup
 
 
 def _fly_task(_context, task):

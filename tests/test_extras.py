@@ -39,3 +39,18 @@ def test_both_paper_laws_fly_the_studys_extras_on_the_campaigns_workers(tmp_path
     assert {p.name for p in (out / "variants").glob("*.parquet")} == {"ablation.parquet", "tuning.parquet",
                                                                        "khalil1999.parquet"}
     assert seen and set(seen) <= {2}, seen  # every batch of variants on the campaign's two workers
+
+
+def test_a_campaign_with_one_tunable_law_tunes_nothing(tmp_path):
+    """hgogl (knobs) and open-loop (none) through the flight loop: the ideal loop is flown at the default gains, no
+    equal tuning in either loop (one tunable law has nothing to be compared with), and the report says nothing of it."""
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "one"
+    entryguide.run_campaign(out, config=root / "configs" / "flight.toml", runs=3, laws=["hgogl", "open-loop"],
+                            workers=1)
+    said = []
+    entryguide.build_report(out, fly_nominal=True, log=said.append)
+    assert sorted(p.name for p in (out / "variants").glob("*")) == ["ideal_loop.parquet", "khalil1999.parquet"]
+    assert not any("equal tuning" in line for line in said), said
+    md = (out / "report.md").read_text()
+    assert "## What realism costs" in md and "Equal tuning" not in md and "tuned" not in md.split("## What realism")[1]

@@ -287,7 +287,9 @@ def test_variants_fly_on_at_most_variant_runs_draws_paired_with_the_campaign(com
     assert set(tuned["run"]) == set(range(10))
     runs = pd.read_parquet(folder / "runs.parquet")
     first = runs[(runs["law"] == "nussbaum") & (runs["run"] < 10)]["downrange_error_km"]
-    section = md.split("## Equal tuning")[1].split("\n## ")[0]
+    search = md.split("## Equal tuning: every tunable law searched the same way")[1].split("\n## ")[0]
+    assert "flown on the first 10 of this campaign's 24 draws" in search
+    section = md.split("## Equal tuning: the comparison at other gains")[1].split("\n## ")[0]
     assert "flown on the first 10 of this campaign's 24 draws" in section
     for label, key in (("Average", "mean"), ("Standard deviation", "std")):
         row = next(line for line in section.splitlines() if line.startswith(f"| Downrange error (km): {label} |"))

@@ -20,11 +20,13 @@ from entryguide.model import Config, Setup
 from entryguide.simulate import fly_entry
 from entryguide.stats import ABS_QUANTITIES, QUANTITIES, STATISTICS
 from entryguide.studies.yan2019.tuning import comparison, verdict
-from entryguide.tuning import GRIDS, Grid, candidates, choose, flying_score, objective, search, tuning_config
+from entryguide.tuning import (GRIDS, Grid, TuningResult, candidates, choose, flying_score, nominal_variants, objective,
+                               search, search_laws, tune, tuning_config)
 from oracles import percentile, statistics
 
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parents[1]
+SEARCH_HEADING = "Equal tuning: every tunable law searched the same way"
 K1_0, K2_0 = 3.0 / 6.5**2, 1.982 / 6.5  # HGOGL's default gains: alpha2/eps0^2, alpha1/eps0 (paper values)
 
 
@@ -128,6 +130,125 @@ def test_the_flown_objective_is_the_p95_of_direct_flights(config):
         assert (chosen.bandwidth_factor, chosen.second_factor) == best
 
 
+# ------------------------------------------------ the campaign's own loop --
+
+FLIGHT = ROOT / "configs" / "flight.toml"
+
+
+def _direct_p95(setup, reference, draws, model, c):
+    """The objective of candidate ``c`` written again: its gains (and epsilon) on ``setup``, each tuning draw flown
+    alone by fly_entry, the 95th percentile of |downrange error| (oracles.percentile)."""
+    s = setup.with_law(c.law, **c.params)
+    if c.observer_eps_s is not None:
+        s = dataclasses.replace(s, observer=dataclasses.replace(s.observer, observer_gain_eps=c.observer_eps_s))
+    errors = []
+    for i in range(len(draws)):
+        t = fly_entry(s, c.law, reference=reference, draws=draws.iloc[[i]][draw_columns(draws)], model=model).terminal
+        assert t["status"] == "ok"
+        errors.append(abs(t["downrange_error_km"]))
+    return percentile(sorted(errors), 95)
+
+
+def test_the_search_flies_the_campaigns_own_loop():
+    """tune() on configs/flight.toml: every candidate's objective (the grid and the observer refinement) equals its
+    gains flown one by one through the flight loop (1 s cycle, actuator, reversals) on the tuning draws, built here
+    again (seed + 1, the flight set-up at the campaign's epsilon); tuned with the ideal loop's changes, the same
+    candidates equal their flights through a loop built here as the paper's, and differ from the flight loop's."""
+    from entryguide.config import load_config
+    from entryguide.extras import ideal_loop_changes
+    from entryguide.reference import build_reference
+    from entryguide.simulate import campaign_setup
+
+    config = plan_with(load_config(FLIGHT), runs=40).config
+    grid = Grid((0.5, 1.0), (1.0,), (1.0, 2.0))
+    laws = ["hgogl", "pd-drag"]
+    result = tune(config, laws, runs=4, grid=grid)
+    assert (result.runs, result.seed, result.loop) == (4, 20190426, {})
+    tcfg = plan_with(load_config(FLIGHT), runs=4, seed=20190426).config
+    draws, model = sample_draws(tcfg), DispersionModel.of(tcfg)
+    flight = campaign_setup(load_config(FLIGHT).setup, 0.425)
+    assert flight.guidance.cycle_s == 1.0 and flight.actuator.model == "second-order" and flight.lateral.reversals
+    reference = build_reference(flight)
+    # hgogl: 2 grid points and 1 refinement (q = 2); pd-drag reads no observer: its 2 grid points only
+    assert [(c.law, c.observer_factor) for c in result.candidates] == [
+        ("hgogl", 1.0), ("hgogl", 1.0), ("pd-drag", 1.0), ("pd-drag", 1.0), ("hgogl", 2.0)]
+    for c in result.candidates:
+        assert c.runs == 4 and c.n_lost == 0
+        assert c.objective_km == pytest.approx(_direct_p95(flight, reference, draws, model, c), rel=1e-9)
+    ideal = tune(config, laws, runs=4, grid=grid, loop=ideal_loop_changes())
+    assert ideal.loop == ideal_loop_changes()
+    paper_loop = dataclasses.replace(flight, guidance=dataclasses.replace(flight.guidance, cycle_s=0.0),
+                                     actuator=dataclasses.replace(flight.actuator, model="ideal"),
+                                     lateral=dataclasses.replace(flight.lateral, reversals=False))
+    for c in ideal.candidates:
+        assert c.objective_km == pytest.approx(_direct_p95(paper_loop, reference, draws, model, c), rel=1e-9)
+    for law in laws:
+        assert ideal.default(law).objective_km != pytest.approx(result.default(law).objective_km, rel=1e-3)
+
+
+def test_only_laws_with_knobs_are_tuned_and_only_two_or_more_of_them():
+    from entryguide.extras import tuning_laws
+    from entryguide.laws import USER_LAWS
+    from entryguide.tuning import knobs
+
+    assert set(tuning_laws(USER_LAWS)) == {"nussbaum", "hgogl", "pd-drag", "state-feedback", "eso"}
+    assert tuning_laws(["hgogl", "open-loop", "apollo", "fnpeg"]) == []  # one tunable law: nothing to compare with
+    assert tuning_laws(["open-loop", "pd-drag", "apollo", "eso"]) == ["pd-drag", "eso"]
+    with pytest.raises(ConfigError, match="no gains to tune for law 'apollo'"):
+        knobs("apollo")
+
+
+def test_the_observer_refinement_keeps_the_grid_choice_and_changes_only_epsilon():
+    """A known objective with its minimum at (m, r) = (2, 0.5) and q = 2: the refinement is flown after the grid, for
+    the law that reads the shared observer only, at the grid's best point with its very gains, and moves only the
+    observer epsilon (q times the campaign's); an epsilon that does no better leaves the grid point chosen."""
+    from entryguide.simulate import campaign_setup
+
+    base = campaign_setup(Setup(), 0.425)
+    grid = Grid((0.5, 1.0, 2.0), (0.5, 1.0), (0.5, 1.0, 2.0, 4.0))
+    batches = []
+
+    def scorer(f):
+        def score(todo):
+            batches.append(list(todo))
+            return [(f(c), 0, 10) for c in todo]
+        return score
+
+    bowl = lambda c: (3.0 + math.log(c.bandwidth_factor / 2.0) ** 2 + math.log(c.second_factor / 0.5) ** 2
+                      + math.log(c.observer_factor / 2.0) ** 2)
+    scored = search_laws(["hgogl", "pd-drag"], base, grid, scorer(bowl))
+    first, second = batches
+    assert len(first) == 12 and all(c.on_grid and c.observer_eps_s is None for c in first)
+    assert [(c.law, c.observer_factor) for c in second] == [("hgogl", 0.5), ("hgogl", 2.0), ("hgogl", 4.0)]
+    best = choose([c for c in scored if c.law == "hgogl" and c.on_grid])
+    assert (best.bandwidth_factor, best.second_factor) == (2.0, 0.5)
+    for c in second:
+        assert (c.bandwidth_factor, c.second_factor, c.params) == (2.0, 0.5, best.params)
+        assert c.observer_eps_s == pytest.approx(c.observer_factor * 0.425, rel=1e-15)
+        assert c.variant("k", "n").changes == {"hgogl": best.params,
+                                               "observer": {"observer_gain_eps": c.observer_eps_s}}
+    result = TuningResult(10, 1, "random", 0, "custom", grid, tuple(scored))
+    chosen = result.chosen("hgogl")
+    assert (chosen.bandwidth_factor, chosen.second_factor, chosen.observer_factor) == (2.0, 0.5, 2.0)
+    assert chosen.params == best.params and result.chosen_on_grid("hgogl") is best
+    assert result.chosen("pd-drag").observer_eps_s is None
+    assert TuningResult.from_dict(result.to_dict()) == result
+    # the nominal flight of the tuned gains: q times the single-case epsilon (1.78 s), as the campaign's is q x 0.425 s
+    nominal = {v.law: v for v in nominal_variants(result, Setup())}
+    assert nominal["hgogl"].changes["observer"] == {"observer_gain_eps": pytest.approx(2.0 * 1.78, rel=1e-15)}
+    assert "observer" not in nominal["pd-drag"].changes
+    # flat in q: the grid point stays chosen (a tie goes to the grid)
+    batches.clear()
+    flat = search_laws(["hgogl"], base, grid, scorer(lambda c: bowl(dataclasses.replace(c, observer_factor=2.0))))
+    assert choose(flat).on_grid and choose(flat).observer_eps_s is None
+    # an epsilon too small for the RK4 step is rejected before flying
+    tiny = Grid((1.0,), (1.0,), (0.01, 1.0))
+    batches.clear()
+    rejected = search_laws(["hgogl"], base, tiny, scorer(bowl))
+    assert "observer.observer_gain_eps" in rejected[-1].reason and rejected[-1].runs == 0
+    assert [len(b) for b in batches] == [1]  # the rejected refinement is not flown
+
+
 def _frame(law_errors: dict) -> pd.DataFrame:
     rows = []
     for law, (dr, alt) in law_errors.items():
@@ -175,7 +296,8 @@ def _section_tables(md: str, heading: str) -> list[list[list[str]]]:
 def test_report_section_equals_the_statistics_of_the_stored_rows(tuned_dir):
     md = (tuned_dir / "report.md").read_text()
     heading = "Equal tuning: the comparison at other gains"
-    gains_table, _, _, side = _section_tables(md, heading)
+    gains_table = _section_tables(md, SEARCH_HEADING)[0]  # the framework's search; the study's comparison below
+    (side,) = _section_tables(md, heading)
     runs = pd.read_parquet(tuned_dir / "runs.parquet")
     flown = pd.read_parquet(tuned_dir / "variants" / "tuning.parquet")
     search_record = read_json(tuned_dir / "variants" / "tuning.json")
@@ -208,10 +330,16 @@ def test_report_section_equals_the_statistics_of_the_stored_rows(tuned_dir):
         assert row[0] == law and row[6] == f"{best['objective_km']:.2f}"
         text = (f"k1 {best['params']['k1_per_s2']:.4g} 1/s^2, k2 {best['params']['k2_per_s']:.4g} 1/s" if law == "hgogl"
                 else f"eps0 {best['params']['eps0']:.4g} s, k {best['params']['k']:.4g} 1/s")
+        if best["observer_eps_s"] is not None:  # a refined observer epsilon: the campaign's 0.425 s times q
+            assert best["observer_eps_s"] == pytest.approx(best["observer_factor"] * 0.425, rel=1e-15)
+            text += f", observer eps {best['observer_eps_s']:.4g} s"
         assert row[3] == text
         # and the stored tuned rows are those gains flown on the evaluation draws: run 5, flown again directly
         config = plan_with(Config(), runs=24).config
         setup, reference, draws, _ = campaign_inputs(config)
+        if best["observer_eps_s"] is not None:
+            setup = dataclasses.replace(setup, observer=dataclasses.replace(setup.observer,
+                                                                            observer_gain_eps=best["observer_eps_s"]))
         t = fly_entry(setup.with_law(law, **best["params"]), law, reference=reference,
                       draws=draws.iloc[[5]][draw_columns(draws)], model=DispersionModel.of(config)).terminal
         stored = flown[(flown["variant"] == f"tuned_{law}") & (flown["run"] == 5)].iloc[0]
@@ -256,7 +384,7 @@ def test_the_script_runs_the_procedure_of_compare_laws(tuned_dir):
                           str(tuned_dir.parent / "c.toml"), "--workers", "1"], capture_output=True, text=True,
                          check=True).stdout
     md = (tuned_dir / "report.md").read_text()
-    gains_md = _section_tables(md, "Equal tuning: the comparison at other gains")[0]
+    gains_md = _section_tables(md, SEARCH_HEADING)[0]
     for row in gains_md[1:]:
         assert "| " + " | ".join(row[:8]) + " |" in out  # the script's table has no nominal column
     assert re.search(r"ordering \(its law beats HGOGL in downrange\) (holds|is reversed|is not resolved)", out)
@@ -265,3 +393,81 @@ def test_the_script_runs_the_procedure_of_compare_laws(tuned_dir):
     assert r.returncode == 2 and r.stderr.strip().splitlines() == [
         "error: --seed: the tuning seed must differ from the evaluation seed 20190425 (never tune on the evaluation "
         "draws)"]
+
+
+# ---------------------------------------- what realism costs, at tuned gains --
+
+@pytest.fixture(scope="module")
+def flight_compare(tmp_path_factory):
+    """compare-laws through configs/flight.toml with two tunable laws (hgogl, pd-drag) and one without knobs
+    (open-loop), 4 runs: the equal tuning in the flight loop and again in the ideal loop."""
+    import entryguide
+
+    out = tmp_path_factory.mktemp("flight") / "cmp"
+    entryguide.run_campaign(out, config=FLIGHT, runs=4, laws=["hgogl", "pd-drag", "open-loop"], report=True,
+                            workers=1)
+    return out
+
+
+def test_realism_at_tuned_gains_reads_each_loops_own_tuning(flight_compare):
+    """The report's realism table at tuned gains equals the stored rows of each loop's tuned gains (statistics
+    written again), the ideal-loop search is its own (its record names the loop changes), and a stored tuned
+    ideal-loop row equals those gains flown directly through the paper's loop."""
+    from entryguide.config import load_config
+    from entryguide.extras import ideal_loop_changes
+    from test_report import _table_rows
+
+    folder = flight_compare
+    md = (folder / "report.md").read_text()
+    here, there = (read_json(folder / "variants" / f"{n}.json") for n in ("tuning", "tuning_ideal_loop"))
+    assert here["loop"] == {} and there["loop"] == ideal_loop_changes()
+    assert {c["law"] for c in here["candidates"]} == {"hgogl", "pd-drag"}  # open-loop has no knobs
+    runs = pd.read_parquet(folder / "runs.parquet")
+    ideal = pd.read_parquet(folder / "variants" / "ideal_loop.parquet")
+    tuned_here = pd.read_parquet(folder / "variants" / "tuning.parquet")
+    tuned_there = pd.read_parquet(folder / "variants" / "tuning_ideal_loop.parquet")
+    section = md.split("## What realism costs")[1].split("\n## ")[0]
+    tables = [t for t in section.split("\n\n") if t.startswith("| ")]
+    lines = [l for l in tables[1].splitlines() if not l.startswith("|---")]
+    header, *body = [[c.strip() for c in l.strip("|").split("|")] for l in lines]
+    assert header == ["Law", "gains", "ideal loop: mean", "p95", "this loop: mean", "p95", "cost: mean", "p95"]
+    got = {(r[0], r[1]): r[2:] for r in body}
+    assert set(got) == {(law, g) for law in ("hgogl", "pd-drag") for g in ("default", "tuned")}
+
+    def stats(values):
+        a = sorted(abs(float(v)) for v in values)
+        return sum(a) / len(a), percentile(a, 95)
+
+    for law in ("hgogl", "pd-drag"):
+        sources = {"default": (ideal[ideal["variant"] == law], runs[runs["law"] == law]),
+                   "tuned": (tuned_there[tuned_there["variant"] == f"tuned_{law}"],
+                             tuned_here[tuned_here["variant"] == f"tuned_{law}"])}
+        for setting, (a, c) in sources.items():
+            assert (a["status"] == "ok").all() and (c["status"] == "ok").all() and len(a) == len(c) == 4
+            (ma, pa), (mc, pc) = stats(a["downrange_error_km"]), stats(c["downrange_error_km"])
+            assert got[(law, setting)] == [f"{ma:.2f}", f"{pa:.2f}", f"{mc:.2f}", f"{pc:.2f}", f"{mc - ma:+.2f}",
+                                           f"{pc - pa:+.2f}"], (law, setting)
+    # a tuned ideal-loop row, flown again through a loop built here as the paper's
+    best = min((c for c in there["candidates"] if c["law"] == "hgogl" and c["runs"] and not c["reason"]
+                and c["n_lost"] == 0), key=lambda c: c["objective_km"])
+    config = plan_with(load_config(FLIGHT), runs=4).config
+    setup, reference, draws, _ = campaign_inputs(config)
+    paper_loop = dataclasses.replace(setup, guidance=dataclasses.replace(setup.guidance, cycle_s=0.0),
+                                     actuator=dataclasses.replace(setup.actuator, model="ideal"),
+                                     lateral=dataclasses.replace(setup.lateral, reversals=False)).with_law(
+        "hgogl", **best["params"])
+    if best["observer_eps_s"] is not None:
+        paper_loop = dataclasses.replace(paper_loop, observer=dataclasses.replace(
+            paper_loop.observer, observer_gain_eps=best["observer_eps_s"]))
+    t = fly_entry(paper_loop, "hgogl", reference=reference, draws=draws.iloc[[1]][draw_columns(draws)],
+                  model=DispersionModel.of(config)).terminal
+    stored = tuned_there[(tuned_there["variant"] == "tuned_hgogl") & (tuned_there["run"] == 1)].iloc[0]
+    assert stored["downrange_error_km"] == t["downrange_error_km"]
+    gains = _table_rows(md, "What realism costs", 2)
+    assert set(gains) == {"hgogl", "pd-drag"}
+    sentence = next(p for p in section.split("\n\n") if p.startswith("Realism costs, in mean |downrange error|"))
+    for law in ("hgogl", "pd-drag"):
+        assert f"`{law}` {got[(law, 'default')][4]} km at default gains, {got[(law, 'tuned')][4]} km" in sentence
+    # the framework's tuning section lists both tunable laws, and the paper's study (not applicable) adds none
+    assert "## Equal tuning: every tunable law searched the same way" in md
+    assert "## Equal tuning: the comparison at other gains" not in md

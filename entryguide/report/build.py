@@ -22,6 +22,7 @@ from entryguide.report.sections import (
     realism_blocks,
     sensitivity_blocks,
     table3_blocks,
+    tuning_blocks,
 )
 from entryguide.stats import CAMPAIGN_STATUSES, QUANTITIES, law_heading, paired_differences, summary_table
 from entryguide.study import ReportContext
@@ -137,6 +138,7 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
     b.extend(lateral_blocks(summary, laws, setup))
     b.extend(loads_blocks(summary, laws, setup))
     b.extend(deploy_blocks(summary, runs, laws, setup, figs))
+    b.extend(tuning_blocks(folder, plan, runs, laws))
     b.extend(realism_blocks(folder, plan, runs, laws))
     b.extend(bounds_blocks(runs, laws, figs, requested=config.montecarlo.bounds))
     ctx = ReportContext(folder, plan, runs, summary, nominal_terminal, figs)

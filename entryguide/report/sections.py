@@ -1,5 +1,6 @@
 """The report's sections that hold for any set of laws: set-up, nominal case, Table 3, statuses, paired
-differences, sensitivity, lateral channel, what realism costs, what bounds the miss.
+differences, sensitivity, lateral channel, equal tuning, what realism costs (at default and at tuned gains),
+what bounds the miss.
 
 Each returns a list of :class:`~entryguide.report.render.Block`; none flies anything.
 """
@@ -13,7 +14,7 @@ import pandas as pd
 
 from entryguide.bounds import has_bounds
 from entryguide.config import config_to_dict
-from entryguide.extras import IDEAL_LOOP, flight_like
+from entryguide.extras import IDEAL_LOOP, flight_like, tuning_laws
 from entryguide.io import dumps_toml
 from entryguide.model import FACTOR_NAMES, Setup
 from entryguide.report.render import Block, fmt
@@ -239,6 +240,76 @@ def loop_bound_blocks(runs: pd.DataFrame, laws: list[str]) -> list[Block]:
                        "removed): " + "; ".join(parts) + ".")]
 
 
+def miss_facts(rows: pd.DataFrame) -> dict:
+    """Runs, runs ok and the downrange statistics of ``rows`` (one law's) over the runs with status ok, km."""
+    ok = rows[rows["status"] == "ok"]
+    dr = ok["downrange_error_km"].to_numpy()
+    alt = ok["altitude_error_km"].to_numpy()
+    a = np.abs(dr)
+    return {"runs": len(rows), "ok": len(ok),
+            "abs_mean_km": float(np.mean(a)) if len(a) else math.nan,
+            "abs_p95_km": float(np.percentile(a, 95)) if len(a) else math.nan,
+            "mean_km": float(np.mean(dr)) if len(dr) else math.nan,
+            "std_km": float(np.std(dr, ddof=1)) if len(dr) > 1 else math.nan,
+            "altitude_std_km": float(np.std(alt, ddof=1)) if len(alt) > 1 else math.nan}
+
+
+def _tuned_rows(flown: pd.DataFrame, law: str) -> pd.DataFrame:
+    return flown[flown["variant"] == f"tuned_{law}"]
+
+
+def tuning_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """The equal tuning of every flown law that declares knobs (when the campaign flies at least two): the search,
+    the tuned gains, and each law at default and tuned gains on the campaign's draws.  Flies nothing."""
+    from entryguide.tuning import TUNING, candidate_table, gains_rows, load_tuning, procedure_text, refinement_table
+
+    tuned_laws = tuning_laws(laws)
+    if not tuned_laws:
+        return []
+    b = [Block("h2", "Equal tuning: every tunable law searched the same way")]
+    stored = load_tuning(folder, TUNING)
+    if stored is None:
+        b.append(Block("p", f"Not flown for this folder; `entryguide report {folder} --fly-nominal` flies it."))
+        return b
+    result, flown, _, nominal, fingerprint = stored
+    n_flown = flown["run"].nunique()
+    on = f"the first {n_flown} of this campaign's {plan.runs} draws" if n_flown < plan.runs else "this campaign's draws"
+    b.append(Block("p", procedure_text(result) + f" The tuned gains are then flown on {on}."
+                   + ("" if fingerprint == plan.fingerprint else " (This search was flown for another plan of this "
+                                                                 "folder.)")))
+    b.append(Block("table", rows=gains_rows(result, nominal)))
+    b.append(Block("p", "The objective of every candidate on the tuning draws (km; *lost n*: n runs not `ok`, "
+                        "*rejected*: not flown; *best (m, r)*: the grid point where the observer refinement was flown, "
+                        "when a refined epsilon did better):"))
+    for law in result.laws:
+        b.append(Block("table", rows=candidate_table(result, law)))
+        refined = refinement_table(result, law)
+        if refined:
+            b.append(Block("table", rows=refined))
+    b.append(Block("p", "On this campaign's draws (the same runs for both settings; statistics over runs with status "
+                        "`ok`, km), each law at its default and at its tuned gains:"))
+    rows = [["Law", "gains", "runs ok", "mean abs downrange", "p95 abs downrange", "downrange mean", "downrange std",
+             "altitude std"]]
+    same = same_runs(runs, flown)
+    facts = {}
+    for law in result.laws:
+        for setting, sub in (("default", same[same["law"] == law]), ("tuned", _tuned_rows(flown, law))):
+            if sub.empty:
+                continue
+            f = facts[(law, setting)] = miss_facts(sub)
+            rows.append([law_heading(law), setting, f"{f['ok']}/{f['runs']}", fmt(f["abs_mean_km"], 2),
+                         fmt(f["abs_p95_km"], 2), fmt(f["mean_km"], 2), fmt(f["std_km"], 2),
+                         fmt(f["altitude_std_km"], 3)])
+    b.append(Block("table", rows=rows))
+    parts = [f"`{law}` from {fmt(facts[(law, 'default')]['abs_mean_km'], 2)} to "
+             f"{fmt(facts[(law, 'tuned')]['abs_mean_km'], 2)} km (p95 {fmt(facts[(law, 'default')]['abs_p95_km'], 2)} "
+             f"to {fmt(facts[(law, 'tuned')]['abs_p95_km'], 2)} km)"
+             for law in result.laws if (law, "tuned") in facts and (law, "default") in facts]
+    if parts:
+        b.append(Block("p", "Tuning moves the mean |downrange error| of " + "; ".join(parts) + "."))
+    return b
+
+
 def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
     """What the flight-like loop costs each law: its figures beside those of the ideal loop on the same draws."""
     setup = plan.config.setup
@@ -276,6 +347,59 @@ def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> l
                          fmt(ok["saturation_time_s"].mean(), 1),
                          fmt(np.percentile(np.abs(ok["crossrange_km"]), 99) if len(ok) else math.nan, 2)])
     b.append(Block("table", rows=rows))
+    b.extend(realism_tuned_blocks(folder, plan, runs, flown, laws))
+    return b
+
+
+def realism_tuned_blocks(folder: Path, plan, runs: pd.DataFrame, ideal: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """What realism costs at default and at tuned gains: each tuned law in each loop at the gains tuned for that
+    loop (``variants/tuning.*`` in this campaign's loop, ``variants/tuning_ideal_loop.*`` in the ideal one)."""
+    from entryguide.tuning import TUNING, TUNING_IDEAL_LOOP, load_tuning
+
+    tuned_laws = tuning_laws(laws)
+    if not tuned_laws:
+        return []
+    here, there = load_tuning(folder, TUNING), load_tuning(folder, TUNING_IDEAL_LOOP)
+    if here is None or there is None:
+        return [Block("p", "The tuned gains of each loop were not flown for this folder; `entryguide report "
+                           f"{folder} --fly-nominal` flies them.")]
+    b = [Block("p", "At default and at tuned gains: each law tuned for each loop on its own (the same equal tuning, on "
+                    f"the same {here[0].runs} tuning draws, once in this loop and once in the ideal loop), then flown in "
+                    "that loop on the same draws as above; the mean and 95th percentile of |downrange error| over runs "
+                    "with status `ok` (km). The *cost* is this loop's figure minus the ideal loop's."
+                    + ("" if here[4] == plan.fingerprint and there[4] == plan.fingerprint else
+                       " (Flown for another plan of this folder.)"))]
+    same = same_runs(runs, ideal)
+    rows = [["Law", "gains", "ideal loop: mean", "p95", "this loop: mean", "p95", "cost: mean", "p95"]]
+    cost = {}
+    for law in tuned_laws:
+        pairs = (("default", ideal[ideal["variant"] == law], same[same["law"] == law]),
+                 ("tuned", _tuned_rows(there[1], law), _tuned_rows(here[1], law)))
+        for setting, a, c in pairs:
+            if a.empty or c.empty:
+                rows.append([law_heading(law), setting, "-", "-", "-", "-", "-", "-"])
+                continue
+            fa, fc = miss_facts(a), miss_facts(c)
+            cost[(law, setting)] = (fc["abs_mean_km"] - fa["abs_mean_km"], fc["abs_p95_km"] - fa["abs_p95_km"])
+            rows.append([law_heading(law), setting, fmt(fa["abs_mean_km"], 2), fmt(fa["abs_p95_km"], 2),
+                         fmt(fc["abs_mean_km"], 2), fmt(fc["abs_p95_km"], 2),
+                         f"{cost[(law, setting)][0]:+.2f}", f"{cost[(law, setting)][1]:+.2f}"])
+    b.append(Block("table", rows=rows))
+    gains = [["Law", "tuned in this loop", "tuned in the ideal loop"]]
+    for law in tuned_laws:
+        c_here, c_there = here[0].chosen(law), there[0].chosen(law)
+        gains.append([law_heading(law), "none feasible" if c_here is None else c_here.describe(),
+                      "none feasible" if c_there is None else c_there.describe()])
+    b.append(Block("table", rows=gains))
+    parts = []
+    for law in tuned_laws:
+        if (law, "default") in cost and (law, "tuned") in cost:
+            d, t = cost[(law, "default")][0], cost[(law, "tuned")][0]
+            share = (f" ({abs(1 - t / d) * 100:.0f} % {'less' if t < d else 'more'})" if d > 0 else "")
+            parts.append(f"`{law}` {d:+.2f} km at default gains, {t:+.2f} km at each loop's tuned gains{share}")
+    if parts:
+        b.append(Block("p", "Realism costs, in mean |downrange error|: " + "; ".join(parts) + ". The part of the cost "
+                            "that tuning for the loop removes was a cost of the gains, not of the loop."))
     return b
 
 

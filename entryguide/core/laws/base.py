@@ -77,7 +77,10 @@ class Tuning:
     m multiplying the bandwidth of every drag-error pole, r the law's second gain;
     ``poles(values)``: the poles of its ideal drag-error dynamics, 1/s (checked against the RK4
     step); ``describe(params)``: the gains as text; ``text``: how (m, r) set them;
-    ``second_name``: what r multiplies.
+    ``second_name``: what r multiplies.  A law whose high-gain observer is the shared one
+    (``observer`` True and ``"observer"`` in ``uses``) also has the campaign's observer epsilon
+    refined by the engine at its chosen (m, r); a law whose observer gains are its own
+    parameters sets them through ``gains`` (m, r) instead.
     """
 
     gains: Callable

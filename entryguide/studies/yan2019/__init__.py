@@ -3,7 +3,8 @@ Saturation Constraint*: its law (``nussbaum``) against the earlier high-gain-obs
 
 What the engine does not know and this study adds to a campaign that flies both laws: the paper's
 Table 3 beside ours (:mod:`.table3`), its Fig. 1, the ablation of the paper's law (:mod:`.ablation`),
-the equal tuning of both laws' gains (:mod:`.tuning`), and the paper's claims judged with the numbers
+the paper's ordering at equal tuning (:mod:`.tuning`: the framework tunes both laws' gains, the study judges
+the result), and the paper's claims judged with the numbers
 that decide them (:mod:`.claims`).  The plain-Python re-implementation of both laws that cross-checks
 the compiled loop is :mod:`.crosscheck`.
 """
@@ -30,13 +31,10 @@ class Yan2019(Study):
 
     def fly(self, ctx: ExtrasContext) -> None:
         from entryguide.studies.yan2019.ablation import store_ablation
-        from entryguide.studies.yan2019.tuning import TUNED_LAWS
-        from entryguide.tuning import store_tuning
 
         ctx.say("ablation: the paper's law with one part changed at a time, and HGOGL, on the same draws")
         store_ablation(ctx.folder, ctx.config, ctx.fingerprint, ctx.workers)
-        ctx.say("equal tuning: both laws' gains searched on other draws (seed + 1), then flown on the same draws")
-        store_tuning(ctx.folder, ctx.config, ctx.fingerprint, list(TUNED_LAWS), ctx.workers, ctx.say)
+        # the equal tuning of both laws is the framework's (entryguide.extras.fly_extras); the study judges it
 
     def figures(self, folder: Path, nominal: dict, laws: list[str]) -> list[tuple[str, str]]:
         from entryguide.report.figures import save_figure, setup_matplotlib

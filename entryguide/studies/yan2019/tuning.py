@@ -1,5 +1,7 @@
-"""Equal tuning of the paper's law and HGOGL: both searched the same way (:mod:`entryguide.tuning`) on other
-draws, then compared on the campaign's draws: does the paper's ordering survive?"""
+"""Equal tuning of the paper's law and HGOGL: both searched the same way by the framework (:mod:`entryguide.tuning`,
+flown by :func:`entryguide.extras.fly_extras` for every campaign with two tunable laws) on other draws, then
+compared on the campaign's draws: does the paper's ordering survive?  The study flies nothing of its own here: it
+reads the framework's stored search and tuned rows (``variants/tuning.*``)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,7 +11,7 @@ import pandas as pd
 
 from entryguide.report.render import Block, fmt
 from entryguide.stats import ABS_QUANTITIES, QUANTITIES, describe, paired_differences
-from entryguide.tuning import OBJECTIVE_TEXT, TuningResult, candidate_table, gains_rows, load_tuning
+from entryguide.tuning import TuningResult, load_tuning, procedure_text as engine_procedure_text
 from entryguide.variants import same_runs
 
 TUNED_LAWS = ("nussbaum", "hgogl")
@@ -22,6 +24,7 @@ def comparison(default_rows: pd.DataFrame, tuned_rows: pd.DataFrame) -> dict:
     """
     out = {}
     for setting, rows in (("default", default_rows), ("tuned", tuned_rows)):
+        rows = rows[rows["law"].isin(TUNED_LAWS)]
         laws = {}
         for law in TUNED_LAWS:
             sub = rows[rows["law"] == law]
@@ -87,18 +90,14 @@ def side_by_side_rows(cmp: dict) -> list[list[str]]:
     return rows
 
 
+ORDERING_TEXT = ("The ordering *holds* when the paper's law has the smaller downrange std and the paired mean "
+                 "|downrange error| difference has its 95 % interval below 0, is *reversed* in the opposite case, "
+                 "otherwise it is *not resolved*.")
+
+
 def procedure_text(result: TuningResult) -> str:
-    n = {law: len(result.of(law)) for law in result.laws}
-    return (f"Both laws' gains were searched the same way (`entryguide.tuning`, rerun with `python "
-            f"scripts/tune_gains.py`) on {result.runs} tuning draws of seed {result.seed} (sampling "
-            f"`{result.sampling}`), not on the evaluation draws of this campaign (seed {result.evaluation_seed}); the "
-            f"objective is {OBJECTIVE_TEXT}. The {result.grid_name} grid is the same for both laws ("
-            f"{' and '.join(f'{v} candidates of {k}' for k, v in n.items())}): {result.grid.describe()}, around the "
-            "drag-error poles the two laws share by default. A candidate is rejected unflown when its set-up fails the "
-            "configuration checks (ranges, Hurwitz, RK4 stability of k + cap and of its drag-error poles). The "
-            "ordering *holds* when the paper's law has the smaller downrange std and the paired mean |downrange "
-            "error| difference has its 95 % interval below 0, is *reversed* in the opposite case, otherwise it is "
-            "*not resolved*.")
+    """The engine's account of the search, and how this study judges the ordering (scripts/tune_gains.py)."""
+    return engine_procedure_text(result) + " " + ORDERING_TEXT
 
 
 def tuned_claim(folder: Path, plan, runs: pd.DataFrame) -> tuple[str, str, str] | None:
@@ -107,7 +106,7 @@ def tuned_claim(folder: Path, plan, runs: pd.DataFrame) -> tuple[str, str, str] 
     if stored is None:
         return None
     flown = stored[1]
-    tuned = flown[flown["variant"].str.startswith("tuned_")]
+    tuned = flown[flown["variant"].str.startswith("tuned_") & flown["law"].isin(TUNED_LAWS)]
     if set(tuned["law"]) != set(TUNED_LAWS):
         return None
     cmp = comparison(same_runs(runs[runs["law"].isin(TUNED_LAWS)], tuned), tuned)  # the same draws
@@ -121,28 +120,24 @@ def tuned_claim(folder: Path, plan, runs: pd.DataFrame) -> tuple[str, str, str] 
 
 
 def tuning_blocks(folder: Path, plan, runs: pd.DataFrame) -> list:
-    """The report's section "Equal tuning": what was searched, the tuned gains, Table 3 at default and tuned gains
-    side by side, and one computed sentence on the paper's ordering.  Flies nothing."""
+    """The report's section "Equal tuning: the comparison at other gains": Table 3 at default and at the gains the
+    framework's equal tuning chose (its section *Equal tuning* shows the search), side by side, and one computed
+    sentence on the paper's ordering.  Flies nothing."""
     if not set(TUNED_LAWS) <= set(plan.laws):
         return []
     b = [Block("h2", "Equal tuning: the comparison at other gains")]
     stored = load_tuning(folder)
-    if stored is None:
+    if stored is None or not set(TUNED_LAWS) <= set(stored[0].laws):
         b.append(Block("p", f"Not flown for this folder; `entryguide report {folder} --fly-nominal` flies it."))
         return b
     result, flown, _, nominal, fingerprint = stored
     n_flown = flown["run"].nunique()
     on = f"the first {n_flown} of this campaign's {plan.runs} draws" if n_flown < plan.runs else "this campaign's draws"
-    b.append(Block("p", procedure_text(result) + f" The tuned gains are then flown on {on}; the "
-                        "default columns are the campaign's own runs of the same draws." + ("" if fingerprint == plan.fingerprint else
-                                                                         " (This search was flown for another plan "
-                                                                         "of this folder.)")))
-    b.append(Block("table", rows=gains_rows(result, nominal)))
-    b.append(Block("p", "The objective of every candidate on the tuning draws (km; *lost n*: n runs not `ok`, "
-                        "*rejected*: not flown):"))
-    for law in result.laws:
-        b.append(Block("table", rows=candidate_table(result, law)))
-    tuned = flown[flown["variant"].str.startswith("tuned_")]
+    b.append(Block("p", f"Both laws at the gains the equal tuning chose (section *Equal tuning: every tunable law "
+                        f"searched the same way*: {result.runs} tuning draws of seed {result.seed}, not the evaluation "
+                        f"draws of seed {result.evaluation_seed}), flown on {on}; the default columns are the "
+                        f"campaign's own runs of the same draws. {ORDERING_TEXT}"))
+    tuned = flown[flown["variant"].str.startswith("tuned_") & flown["law"].isin(TUNED_LAWS)]
     if set(tuned["law"]) != set(TUNED_LAWS):
         b.append(Block("p", "A law has no feasible candidate: the ordering at equal tuning is not judged."))
         return b
