@@ -302,10 +302,11 @@ def page_paper() -> None:
     text += f"\n## Table 3\n\n{minima}\n\n{t3}\n\n{status_sentence(f)} {read}\n"
     text += f"\n## Which factor drives the miss\n\n{stab}\n\n{sens_read}\n"
     text += f"\n## HGOGL at stiffer gains\n\n{stiff_text}"
-    for title, prefix in (("Paired differences", "Paired differences"), ("What bounds the miss", "What bounds"),
-                          ("Ablation", "Ablation"), ("Equal tuning", "Equal tuning"),
-                          ("The paper's claims against this campaign", "The paper's claims")):
-        text += f"\n## {title}\n\n{report_section(folder, prefix)}"
+    for title, prefixes in (("Paired differences", ("Paired differences",)), ("What bounds the miss", ("What bounds",)),
+                            ("Ablation", ("Ablation",)),
+                            ("Equal tuning", ("Equal tuning: every", "Equal tuning: the comparison")),
+                            ("The paper's claims against this campaign", ("The paper's claims",))):
+        text += f"\n## {title}\n\n" + "\n".join(report_section(folder, prefix) for prefix in prefixes)
     write("paper", text)
 
 
@@ -432,8 +433,8 @@ def page_flight() -> None:
     laws = all_laws()
     runs = OPTS.runs
     cfg = ROOT / "configs" / "flight.toml"
-    f = fly("flight", f"entryguide montecarlo --law all --config configs/flight.toml --runs {runs}", runs=runs,
-            laws=laws, config=cfg)
+    f = fly("flight", f"entryguide compare-laws --law all --config configs/flight.toml --runs {runs}", runs=runs,
+            laws=laws, config=cfg, report=True)
     ideal = fly("all-laws", f"entryguide montecarlo --law all --runs {runs}", runs=runs, laws=laws)
     parts_laws = ["nussbaum", "hgogl", "apollo", "fnpeg"]
     parts = {"1 s cycle only": ("guidance",), "actuator only": ("actuator",), "reversals only": ("lateral",)}
@@ -451,6 +452,7 @@ def page_flight() -> None:
                   "the breakdown hold one section of `flight.toml` each (`[guidance]`, `[actuator]` or "
                   "`[lateral]`), written by the script into `runs/docs/`.")
     text += f"\n{per_law_table(f, laws, STD_COLUMNS + LATERAL_COLUMNS)}\n\n{TERMS}\n\n{status_sentence(f)}\n"
+    text += "\n" + flight_tuning_text(f)
     # what realism costs: the same draws in the ideal loop, and one part of the loop at a time
     rows = []
     for law in laws:
@@ -476,7 +478,7 @@ def page_flight() -> None:
     sent += (f" For `nussbaum` the single part that moves the mean most is the {worst.replace(' only', '')} "
              f"({fmt(alone[worst])} km alone; " + ", ".join(f"{k.replace(' only', '')} alone {fmt(v)} km"
                                                             for k, v in alone.items() if k != worst) + ").")
-    text += sent + "\n"
+    text += sent + "\n\n" + tuned_realism_text(f)
     p99 = max(f.stat(x, "abs_crossrange_km", "p99") for x in laws if x != "open-loop")
     rev = [f.stat(x, "reversals", "median") for x in laws if x != "open-loop"]
     text += (f"\nWith reversals, the 99th percentile of \\|crossrange\\| at V_f is at most {fmt(p99)} km for every "
@@ -484,6 +486,113 @@ def page_flight() -> None:
              "(the paper's loop has no reversals: its crossrange is not controlled).\n")
     text += "\n" + "\n\n".join(excess_sentences(f)) + "\n"
     write("flight", text)
+
+
+def _miss(values) -> tuple[float, float]:
+    """(mean, 95th percentile) of |downrange error| over the values given (runs with status ok), km."""
+    a = np.abs(np.asarray(values, dtype=float))
+    return float(np.mean(a)), float(np.percentile(a, 95))
+
+
+def _ok(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame[frame["status"] == "ok"]
+
+
+def _tunings(f: Flown):
+    """The compare-laws folder's equal tuning in its own loop and in the ideal loop (entryguide.tuning), and the
+    ideal loop at default gains (entryguide.extras), all stored by the campaign's extras."""
+    from entryguide.extras import IDEAL_LOOP
+    from entryguide.tuning import TUNING, TUNING_IDEAL_LOOP, load_tuning
+    from entryguide.variants import load_variants
+
+    folder = f.campaign.folder
+    here, there, ideal = load_tuning(folder, TUNING), load_tuning(folder, TUNING_IDEAL_LOOP), load_variants(folder,
+                                                                                                          IDEAL_LOOP)
+    if here is None or there is None or ideal is None:
+        raise SystemExit(f"{folder} holds no equal tuning: compare-laws changed; update scripts/make_docs.py")
+    return here, there, ideal[0]
+
+
+def flight_tuning_text(f: Flown) -> str:
+    """## Equal tuning in the flight loop: each tunable law at default and tuned gains, generated sentences."""
+    here, _, _ = _tunings(f)
+    result, flown = here[0], here[1]
+    runs = f.runs()
+    labels = law_labels()
+    rows, moved = [], {}
+    for law in result.laws:
+        c = result.chosen(law)
+        d_mean, d_p95 = _miss(_ok(runs[(runs["law"] == law) & runs["run"].isin(flown["run"])])["downrange_error_km"])
+        t = _ok(flown[flown["variant"] == f"tuned_{law}"])
+        t_mean, t_p95 = _miss(t["downrange_error_km"]) if c is not None else (math.nan, math.nan)
+        moved[law] = (d_mean, t_mean, d_p95, t_p95)
+        edge = result.on_edge(law)
+        rows.append([labels[law], result.default(law).describe(), "none feasible" if c is None else c.describe(),
+                     f"m = {c.bandwidth_factor:.3g}, r = {c.second_factor:.3g}" + (f", q = {c.observer_factor:.3g}"
+                                                                                  if result.refined(law) else "")
+                     + (f" (edge: {', '.join(edge)})" if edge else ""),
+                     fmt(d_mean), fmt(t_mean), fmt(d_p95), fmt(t_p95)])
+    n_eval = flown["run"].nunique()
+    text = ("## Equal tuning in the flight loop\n\n"
+            f"The same campaign's equal tuning (`compare-laws` tunes every flown law with tuning knobs, in the loop "
+            f"the campaign flies: [campaigns](../campaigns.md#equal-tuning)): {result.runs} tuning draws of seed "
+            f"{result.seed}, not the evaluation draws; {result.grid.describe()}. The tuned gains flown on the "
+            f"{n_eval} evaluation draws, mean and 95th percentile of \\|downrange error\\| (km; the objective was "
+            "the p95 on the tuning draws):\n\n")
+    text += table(["law", "default gains", "tuned gains", "grid point", "mean \\|dr\\| default", "tuned",
+                   "p95 default", "tuned"], rows, ["---", "---", "---", "---", "---:", "---:", "---:", "---:"]) + "\n\n"
+    better = [law for law, (d, t, _, _) in moved.items() if t < d]
+    edges = [law for law in result.laws if "bandwidth" in result.on_edge(law)]
+    low = [law for law in result.laws if result.chosen(law) is not None and result.chosen(law).bandwidth_factor < 1]
+    text += (f"Tuned for this loop, {len(better)} of the {len(moved)} tuned laws lower their mean \\|downrange error\\| "
+             "on the evaluation draws (" + ", ".join(f"`{law}` {fmt(d)} to {fmt(t)} km" for law, (d, t, _, _) in
+                                                    moved.items()) + "). ")
+    if low:
+        sat = {law: (float(_ok(runs[(runs["law"] == law) & runs["run"].isin(flown["run"])])["saturation_time_s"].mean()),
+                     float(_ok(flown[flown["variant"] == f"tuned_{law}"])["saturation_time_s"].mean())) for law in low}
+        text += (f"{len(low)} of them chose a lower bandwidth than the default (m < 1), and their mean time in "
+                 "saturation goes from " + ", ".join(f"{fmt(a, 1)} to {fmt(b, 1)} s (`{law}`)"
+                                                    for law, (a, b) in sat.items()) + ". ")
+    if edges:
+        text += (f"The choice of {', '.join('`' + x + '`' for x in edges)} lies on the edge of the grid in bandwidth: "
+                 "the best gains in this loop may lie beyond it (the default grid was laid out around the paper's "
+                 "loop; `python scripts/tune_gains.py --config configs/flight.toml --grid large` searches the paper's "
+                 "two laws down to m = 0.296).")
+    return text.rstrip() + "\n"
+
+
+def tuned_realism_text(f: Flown) -> str:
+    """What realism costs at default and at tuned gains: each law tuned in each loop, on the same draws."""
+    here, there, ideal = _tunings(f)
+    runs = f.runs()
+    labels = law_labels()
+    rows, cost = [], {}
+    for law in here[0].laws:
+        flight_rows = runs[(runs["law"] == law) & runs["run"].isin(ideal["run"])]
+        d_ideal, d_flight = _miss(_ok(ideal[ideal["variant"] == law])["downrange_error_km"]), \
+            _miss(_ok(flight_rows)["downrange_error_km"])
+        t_ideal = _miss(_ok(there[1][there[1]["variant"] == f"tuned_{law}"])["downrange_error_km"])
+        t_flight = _miss(_ok(here[1][here[1]["variant"] == f"tuned_{law}"])["downrange_error_km"])
+        cost[law] = (d_flight[0] - d_ideal[0], t_flight[0] - t_ideal[0])
+        rows.append([labels[law], fmt(d_ideal[0]), fmt(d_flight[0]), fmt(cost[law][0]), fmt(t_ideal[0]),
+                     fmt(t_flight[0]), fmt(cost[law][1])])
+    text = ("At default and at tuned gains: each law tuned for each loop on its own (the same search once in the ideal "
+            "loop and once in the flight loop, on the same tuning draws), then flown in that loop on the same "
+            f"{ideal['run'].nunique()} evaluation draws; mean \\|downrange error\\| (km) of `compare-laws` through "
+            "`configs/flight.toml`:\n\n")
+    text += table(["law", "default: ideal loop", "flight.toml", "cost", "tuned: ideal loop", "flight.toml", "cost"],
+                  rows) + "\n\n"
+    gains = [[labels[law], here[0].chosen(law).describe() if here[0].chosen(law) else "none feasible",
+              there[0].chosen(law).describe() if there[0].chosen(law) else "none feasible"] for law in here[0].laws]
+    text += table(["law", "tuned in the flight loop", "tuned in the ideal loop"], gains, ["---", "---", "---"]) + "\n\n"
+    text += ("Realism costs the tuned laws " + ", ".join(f"`{law}` {fmt(d)} km" for law, (d, _) in cost.items())
+             + " of mean \\|downrange error\\| at the default gains and "
+             + ", ".join(f"{fmt(t)} km" for _, (_, t) in cost.items()) + " with each loop's own tuned gains")
+    removed = [f"`{law}` " + ("all of it" if t <= 0 else pct(1.0 - t / d, 0)) for law, (d, t) in cost.items() if d > 0]
+    if removed:
+        text += (": tuning for the loop removes " + ", ".join(removed) + " of the cost at default gains, a part "
+                 "that belonged to the gains, not to the loop")
+    return text + ".\n"
 
 
 def page_realistic() -> None:

@@ -395,7 +395,8 @@ def realism_tuned_blocks(folder: Path, plan, runs: pd.DataFrame, ideal: pd.DataF
     for law in tuned_laws:
         if (law, "default") in cost and (law, "tuned") in cost:
             d, t = cost[(law, "default")][0], cost[(law, "tuned")][0]
-            share = (f" ({abs(1 - t / d) * 100:.0f} % {'less' if t < d else 'more'})" if d > 0 else "")
+            share = ("" if d <= 0 else " (none left)" if t <= 0 else
+                     f" ({abs(1 - t / d) * 100:.0f} % {'less' if t < d else 'more'})")
             parts.append(f"`{law}` {d:+.2f} km at default gains, {t:+.2f} km at each loop's tuned gains{share}")
     if parts:
         b.append(Block("p", "Realism costs, in mean |downrange error|: " + "; ".join(parts) + ". The part of the cost "
