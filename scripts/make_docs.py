@@ -590,7 +590,7 @@ def tuned_realism_text(f: Flown) -> str:
              + ", ".join(f"{fmt(t)} km" for _, (_, t) in cost.items()) + " with each loop's own tuned gains")
     removed = [f"`{law}` " + ("all of it" if t <= 0 else pct(1.0 - t / d, 0)) for law, (d, t) in cost.items() if d > 0]
     if removed:
-        text += (": tuning for the loop removes " + ", ".join(removed) + " of the cost at default gains, a part "
+        text += ("; of the cost at default gains, tuning for the loop removes (" + ", ".join(removed) + ") a part "
                  "that belonged to the gains, not to the loop")
     return text + ".\n"
 
