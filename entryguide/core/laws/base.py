@@ -90,6 +90,26 @@ class Tuning:
     second_name: str
 
 
+def second_order_tuning(k1: str, k2: str, short1: str, short2: str) -> Tuning:
+    """The knobs of a law whose ideal drag-error dynamics are s^2 + k2 s + k1 (parameters named ``k1``, 1/s^2,
+    and ``k2``, 1/s): k1 m^2, k2 m r, i.e. natural frequency x m and damping ratio x r; ``short1``, ``short2``
+    name them in text."""
+    import numpy as np
+
+    def gains(values, m, r):
+        return {k1: m * m * values[k1], k2: m * r * values[k2]}
+
+    def poles(values):
+        return np.roots([1.0, values[k2], values[k1]])
+
+    def describe(params):
+        return f"{short1} {params[k1]:.4g} 1/s^2, {short2} {params[k2]:.4g} 1/s"
+
+    return Tuning(gains, poles, describe,
+                  f"{short1} = m^2 {short1}_0, {short2} = m r {short2}_0 (bandwidth x m, damping ratio x r)",
+                  "damping ratio")
+
+
 @dataclass(frozen=True)
 class Law:
     """The specification of one guidance law; the defaults are what most laws share.

@@ -11,7 +11,7 @@ import numpy as np
 
 from entryguide._jit import njit
 from entryguide.core import layout as ly
-from entryguide.core.laws.base import Law, Tuning, Param, diagnostic_slot, parameter_slot, state_slot
+from entryguide.core.laws.base import Law, Param, diagnostic_slot, parameter_slot, second_order_tuning, state_slot
 from entryguide.core.observer import observer_derivatives
 
 PARAMETERS = (
@@ -68,20 +68,6 @@ def check_parameters(values, setup, rk4_stable):
     return None
 
 
-def tuned_gains(values, m, r):
-    """Grid point (m, r): k1 m^2, k2 m r (natural frequency x m, damping ratio x r)."""
-    return {"k1_per_s2": m * m * values["k1_per_s2"], "k2_per_s": m * r * values["k2_per_s"]}
-
-
-def drag_error_poles(values):
-    """Poles of s^2 + k2 s + k1, 1/s."""
-    return np.roots([1.0, values["k2_per_s"], values["k1_per_s2"]])
-
-
-def describe_gains(params):
-    return f"k1 {params['k1_per_s2']:.4g} 1/s^2, k2 {params['k2_per_s']:.4g} 1/s"
-
-
 LAW = Law(
     name="hgogl",
     label="HGOGL",
@@ -96,7 +82,6 @@ LAW = Law(
     observer=True,
     uses=("observer",),
     color="tab:orange",
-    tuning=Tuning(tuned_gains, drag_error_poles, describe_gains,
-                  "k1 = m^2 k1_0, k2 = m r k2_0 (bandwidth x m, damping ratio x r)", "damping ratio"),
+    tuning=second_order_tuning("k1_per_s2", "k2_per_s", "k1", "k2"),
     default_campaign=True,
 )

@@ -6,12 +6,10 @@ with x1 = D - D* the drag error, p the model drag rate of Eq. (13) from the sens
 D, v and gamma (no observer), and g0 of Eq. (14): a linearisation about the
 reference bank.  No states, nothing to reset: the whole law is ``command``.
 """
-import numpy as np
-
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.drag import drag_rate_p
-from entryguide.core.laws.base import Law, Param, Tuning, parameter_slot
+from entryguide.core.laws.base import Law, Param, parameter_slot, second_order_tuning
 
 PARAMETERS = (
     Param("kp_per_s2", 0.071, 0.0, 1e6, "1/s^2", "drag-error gain", lo_open=True),
@@ -30,26 +28,11 @@ def command(t, y, meas, prm, tab, aux):
     return meas[ly.M_COS_REF] - (prm[P_KP] * meas[ly.M_X1] + prm[P_KD] * rate_error) / meas[ly.M_G0]
 
 
-def tuned_gains(values, m, r):
-    """Grid point (m, r): kp m^2, kd m r (natural frequency x m, damping ratio x r)."""
-    return {"kp_per_s2": m * m * values["kp_per_s2"], "kd_per_s": m * r * values["kd_per_s"]}
-
-
-def drag_error_poles(values):
-    """Poles of s^2 + kd s + kp, 1/s."""
-    return np.roots([1.0, values["kd_per_s"], values["kp_per_s2"]])
-
-
-def describe_gains(params):
-    return f"kp {params['kp_per_s2']:.4g} 1/s^2, kd {params['kd_per_s']:.4g} 1/s"
-
-
 LAW = Law(
     name="pd-drag",
     label="PD drag-error law (example)",
     source="linearised drag tracking about the reference bank (README, Adding a law)",
     command=command,
     parameters=PARAMETERS,
-    tuning=Tuning(tuned_gains, drag_error_poles, describe_gains,
-                  "kp = m^2 kp_0, kd = m r kd_0 (bandwidth x m, damping ratio x r)", "damping ratio"),
+    tuning=second_order_tuning("kp_per_s2", "kd_per_s", "kp", "kd"),
 )
