@@ -25,12 +25,18 @@ Here every function is cached under ``<root>/entryguide/<key>/`` where
   per-user cache folder (``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux,
   ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows);
 * ``<key>`` (:func:`cache_key`) is ``py<X.Y>-numba<version>-<hash>``, the hash
-  being a SHA-256 of every kernel source file (``core/**/*.py`` and this file,
-  found by globbing) and of the Python, numba, llvmlite and NumPy versions.
+  being a SHA-256 of every shared kernel source file (``core/**/*.py`` and this file,
+  found by globbing, except the law modules) and of the Python, numba, llvmlite and
+  NumPy versions.
 
-Any change to a kernel file, or an upgrade, gives a new key: the first run
-compiles once (about a minute; ``scripts/bench_laws.py --compile-only``), later ones
-load the machine code (``scripts/bench_startup.py``).  Only the :data:`KEEP_KEYS` most
+A law module (``core/laws/<law>.py``; not ``base.py``, the contract, nor ``__init__.py``,
+the registry, which holds no kernels) is keyed on its own: the stamp of each of its
+kernels is the digest of its file and of the law modules it imports
+(:func:`law_module_digest`).  The loop takes a law's kernels as first-class functions
+and never links them in, so editing a law, or adding one, recompiles that law alone.
+Any change to a shared kernel file, or an upgrade, gives a new key: the first run
+compiles once (``scripts/bench_laws.py --compile-only``), later ones load the machine
+code (``scripts/bench_startup.py``).  Only the :data:`KEEP_KEYS` most
 recently used key folders are kept; the designed references (:mod:`entryguide.reference`)
 are kept in them too.  When no cache folder can be written, the kernels compile in
 memory on every run.
@@ -42,6 +48,7 @@ Setting ``NUMBA_DISABLE_JIT=1`` runs every kernel as plain Python.
 """
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import os
@@ -61,13 +68,54 @@ __all__ = ["njit", "cache_key", "cache_dir", "kernel_sources", "PACKAGE_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 KERNEL_GLOBS = ("core/**/*.py", "_jit.py")  # every file that defines compiled code
+LAW_FOLDER = "core/laws"  # its modules are keyed one by one (law_module_digest), except:
+LAW_SHARED = ("base.py", "__init__.py")  # the contract (shared kernels) and the registry (no kernels, no key)
 KEEP_KEYS = 5  # key folders kept under <root>/entryguide (the most recently used)
 
 
+def law_modules(package_dir: Path = PACKAGE_DIR) -> list[Path]:
+    """The law modules of the package at ``package_dir`` (each keyed on its own), sorted."""
+    folder = Path(package_dir) / LAW_FOLDER
+    return sorted(p for p in folder.glob("*.py") if p.is_file() and p.name not in LAW_SHARED)
+
+
 def kernel_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
-    """Every kernel source file of the package at ``package_dir``, sorted."""
+    """Every shared kernel source file of the package at ``package_dir`` (the key's), sorted."""
     files = {p for pattern in KERNEL_GLOBS for p in Path(package_dir).glob(pattern) if p.is_file()}
-    return sorted(files)
+    registry = Path(package_dir) / LAW_FOLDER / "__init__.py"  # the list of law modules: adding one is no edit
+    return sorted(files - set(law_modules(package_dir)) - {registry})
+
+
+def _imported_law_modules(path: Path) -> set[Path]:
+    """The law modules (files of LAW_FOLDER) that the module at ``path`` imports."""
+    folder = path.parent
+    package = LAW_FOLDER.replace("/", ".")
+    names = set()
+    for node in ast.walk(ast.parse(path.read_bytes(), filename=str(path))):
+        if isinstance(node, ast.ImportFrom):
+            module = node.module or ""
+            if node.level == 1:  # from . import x / from .x import y
+                names.update([module.split(".")[0]] if module else [a.name for a in node.names])
+            elif module.endswith(package):  # from entryguide.core.laws import x
+                names.update(a.name for a in node.names)
+            elif package + "." in module:  # from entryguide.core.laws.x import y
+                names.add(module.split(package + ".", 1)[1].split(".")[0])
+        elif isinstance(node, ast.Import):
+            names.update(a.name.split(package + ".", 1)[1].split(".")[0] for a in node.names
+                         if package + "." in a.name)
+    return {folder / f"{n}.py" for n in names if (folder / f"{n}.py").is_file() and n + ".py" not in LAW_SHARED}
+
+
+@functools.lru_cache(maxsize=None)
+def law_module_digest(path: Path) -> str:
+    """SHA-256 (hex) of the law module at ``path`` and of every law module it imports, directly or not."""
+    seen, todo = set(), [Path(path).resolve()]
+    while todo:
+        p = todo.pop()
+        if p not in seen:
+            seen.add(p)
+            todo.extend(_imported_law_modules(p))
+    return tree_digest(Path(path).resolve().parent, sorted(seen))
 
 
 def tree_digest(package_dir: Path, files: list[Path]) -> str:
@@ -157,6 +205,9 @@ class _KeyedLocator(caching._CacheLocator):
         return self._cache_path
 
     def get_source_stamp(self):
+        path = Path(self._py_file).resolve()
+        if path.parent == PACKAGE_DIR / LAW_FOLDER and path.name not in LAW_SHARED:
+            return cache_key(), law_module_digest(path)  # a law: its own source and the law modules it imports
         return cache_key(), _file_digest(self._py_file)
 
     def get_disambiguator(self):
@@ -207,23 +258,50 @@ _QUICK_LOAD = tuple(numba.version_info.short) in QUICK_LOAD_NUMBA
 _WARNED = []
 
 
+class _LazyCache:
+    """The keyed cache of one kernel, made on its first use.
+
+    Making a cache locates its folder and checks that it can be written (a folder made, a file
+    opened): a few milliseconds for each of the package's hundred-odd kernels at every import,
+    where a warm start loads only the loop and the flown law's (the loop's machine code holds
+    its callees).  Until then this stands in for numba's ``_cache``.
+    """
+
+    __slots__ = ("_py_func", "_cache")
+
+    def __init__(self, py_func):
+        self._py_func = py_func
+        self._cache = None
+
+    def real(self):
+        """The cache itself: keyed, or numba's null cache when no folder can be written (warned once)."""
+        if self._cache is None:
+            try:
+                self._cache = _KeyedFunctionCache(self._py_func)
+            except Exception as exc:  # no writable cache folder: compile in memory (slower, never stale)
+                self._cache = caching.NullCache()
+                if not _WARNED:
+                    _WARNED.append(True)
+                    warnings.warn(f"entryguide: no compiled-kernel cache ({exc}); kernels compile on every run",
+                                  RuntimeWarning, stacklevel=2)
+        return self._cache
+
+    def __getattr__(self, name):
+        return getattr(self.real(), name)
+
+
 def _attach_cache(dispatcher) -> None:
-    try:
-        dispatcher._cache = _KeyedFunctionCache(dispatcher.py_func)
-    except Exception as exc:  # no writable cache folder: compile in memory (slower, never stale)
-        if not _WARNED:
-            _WARNED.append(True)
-            warnings.warn(f"entryguide: no compiled-kernel cache ({exc}); kernels compile on every run",
-                          RuntimeWarning, stacklevel=3)
+    dispatcher._cache = _LazyCache(dispatcher.py_func)
 
 
 # ------------------------------------------------------- the compile notice ----
-# A cold compile takes about a minute; numba says nothing meanwhile.  numba announces every
+# A cold compile takes half a minute; numba says nothing meanwhile.  numba announces every
 # compile that its cache could not serve ("numba:compile", never for a cache hit): the first
 # one of an entryguide kernel prints one line on stderr, once per process.
 
-COMPILE_NOTICE = "entryguide: compiling the kernels once (about a minute); the machine code is cached in {folder}"
-COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about a minute; no writable cache folder, so this "
+COMPILE_NOTICE = ("entryguide: compiling kernels once (the loop about half a minute, each law a few seconds); "
+                  "the machine code is cached in {folder}")
+COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about half a minute; no writable cache folder, so this "
                            "happens on every run)")
 
 
@@ -240,6 +318,7 @@ class _CompileNotice(numba.core.event.Listener):
             return
         self.said = True
         cached = getattr(dispatcher, "_cache", None)
+        cached = cached.real() if isinstance(cached, _LazyCache) else cached
         text = (COMPILE_NOTICE.format(folder=cache_dir()) if isinstance(cached, _KeyedFunctionCache)
                 else COMPILE_NOTICE_NO_CACHE)
         try:
@@ -255,8 +334,8 @@ _NOTICE = _CompileNotice()
 numba.core.event.register("numba:compile", _NOTICE)
 
 
-# the law registry (entryguide.core.laws) iterates over a tuple of compiled functions with
-# literal_unroll; numba flags that use of first-class functions as experimental
+# the loop takes a law's kernels as first-class functions (entryguide.core.laws.base.Kernels);
+# numba flags them as experimental
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 
 

@@ -2,7 +2,7 @@
 
 Built from :data:`entryguide.core.laws.LAWS` (one :class:`~entryguide.core.laws.base.Law`
 per kernel module): each law's ``parameters`` become a frozen dataclass (its config section,
-validated like every other section), its position in ``LAWS`` is the index the kernels take.
+validated like every other section), its position in ``LAWS`` is its index, and ``kernels`` what the loop flies.
 Nothing else in the package lists the laws or names one: what the framework needs of a law
 (its checks, tuning knobs, report panels, colour) it reads from the law's specification here.
 """
@@ -16,7 +16,7 @@ import numpy as np
 
 from entryguide.core import layout as ly
 from entryguide.core.laws import LAWS
-from entryguide.core.laws.base import Law
+from entryguide.core.laws.base import Kernels, Law, kernels
 from entryguide.fields import spec
 
 
@@ -61,6 +61,11 @@ class LawSpec:
     @property
     def label(self) -> str:
         return self.law.label
+
+    @property
+    def kernels(self) -> Kernels:
+        """The law's kernels as the loop takes them (compiled, or loaded from the cache, on first use)."""
+        return kernels(self.law)
 
     @property
     def source(self) -> str:

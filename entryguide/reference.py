@@ -95,7 +95,7 @@ def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: flo
     out = np.zeros(ly.N_OUT)
     n_max = int(setup.targets.time_limit_s / dt) + 4 if record else 0
     traj = np.zeros((n_max, ly.N_RECORD))
-    n = fly(initial_state(setup), prm, law.index, _DUMMY_REF, _NO_TABLE, dt, 1 if record else 0, traj, out)
+    n = fly(initial_state(setup), prm, law.kernels, _DUMMY_REF, _NO_TABLE, dt, 1 if record else 0, traj, out)
     return prm, out, traj[:n]
 
 
@@ -221,7 +221,8 @@ def design_key(setup: Setup) -> str:
 
     h = hashlib.sha256()
     h.update(json.dumps(dataclasses.asdict(setup), sort_keys=True, default=repr).encode())
-    h.update(f"\0{_jit.cache_key()}\0scipy {scipy.__version__}\0jit {not numba.config.DISABLE_JIT}".encode())
+    h.update(f"\0{_jit.cache_key()}\0{_jit.law_module_digest(Path(linear_bank.__file__))}\0scipy {scipy.__version__}"
+             f"\0jit {not numba.config.DISABLE_JIT}".encode())  # the shared kernels and the designer's law
     for name in DESIGN_SOURCES:
         h.update(b"\0" + (_jit.PACKAGE_DIR / name).read_bytes())
     return h.hexdigest()

@@ -279,7 +279,7 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
     every = record_every(setup, record_step_s) if record_step_s else 0
     traj = np.zeros((record_capacity(setup, every) if every else 0, ly.N_RECORD))
     out = np.zeros(ly.N_OUT)
-    n = fly(initial_state(setup), prm, spec.index, ref_table, law_table(setup, law, ref), setup.numerics.step_s,
+    n = fly(initial_state(setup), prm, spec.kernels, ref_table, law_table(setup, law, ref), setup.numerics.step_s,
             every, traj, out)
     terminal = {k: (v[0].item() if hasattr(v[0], "item") else v[0])
                 for k, v in terminal_table(setup, out, law).items()}
@@ -314,7 +314,7 @@ def fly_many(setup: Setup, law: str, draws, reference: Reference, record_step_s:
     traj = np.zeros((n, record_capacity(setup, every) if every else 0, ly.N_RECORD))
     n_rec = np.zeros(n, dtype=np.int64)
     out = np.zeros((n, ly.N_OUT))
-    fly_batch(initial_state(setup), batch, law_registry.get(law).index, reference.table,
+    fly_batch(initial_state(setup), batch, law_registry.get(law).kernels, reference.table,
               law_table(setup, law, reference), setup.numerics.step_s, every, traj, n_rec, out)
     return out, traj, n_rec
 
@@ -324,18 +324,18 @@ def campaign_setup(setup: Setup, observer_gain_eps: float) -> Setup:
     return replace(setup, observer=replace(setup.observer, observer_gain_eps=observer_gain_eps))
 
 
-def compile_kernels(setup: Setup | None = None) -> None:
-    """Compile (or load from the cache) every kernel a campaign and its report fly.
+def compile_kernels(setup: Setup | None = None, laws=None) -> None:
+    """Compile (or load from the cache) the loop and the kernels of ``laws`` (default: the default laws).
 
-    Every law is compiled into the one loop, so one flight of ``fly`` and one of
-    ``fly_batch`` (of any law: the first default one) bring in everything (the reference
-    designer's flights too).
+    One loop serves every law (a law's kernels are first-class functions to it): one flight of
+    ``fly`` and one of ``fly_batch`` per law bring in the loop, that law's kernels and the
+    reference designer's (linear-bank); no other law compiles.
     """
     setup = setup or Setup()
     reference = build_reference(setup)
-    law = law_registry.DEFAULT_LAWS[0]
-    fly_entry(setup, law, reference=reference, record_step_s=setup.numerics.record_step_s)
-    fly_many(setup, law, np.ones((1, 4)), reference)
+    for law in laws or law_registry.DEFAULT_LAWS:
+        fly_entry(setup, law, reference=reference, record_step_s=setup.numerics.record_step_s)
+        fly_many(setup, law, np.ones((1, 4)), reference)
 
 
 def kernel_ms_per_run(setup: Setup, law: str, draws, reference: Reference, repeat: int = 3,

@@ -95,10 +95,38 @@ def percentile_interval(values: np.ndarray, percent: float, level: float = CI_LE
 def _order_ranks(n: int, p: float, level: float) -> tuple[int, int]:
     """(r, s) of :func:`percentile_interval` for n values: they depend on n, p and the level alone (one
     campaign's quantities share them)."""
-    from scipy.stats import binom
-
     alpha = 1.0 - level
-    return int(binom.ppf(alpha / 2.0, n, p)), int(binom.ppf(1.0 - alpha / 2.0, n, p)) + 1
+    first, cdf = binomial_cdf(n, p)
+    r = first + int(np.searchsorted(cdf, alpha / 2.0, side="left"))  # the smallest k with P(B <= k) >= alpha/2
+    s = first + int(np.searchsorted(cdf, 1.0 - alpha / 2.0, side="left")) + 1
+    return min(r, n), min(s, n + 1)
+
+
+def binomial_cdf(n: int, p: float) -> tuple[int, np.ndarray]:
+    """(k0, [P(B <= k) for k = k0, k0 + 1, ...]) for B ~ Binomial(n, p), over the k that carry its mass.
+
+    The terms are summed in log space from lgamma over a window about n p, widened until the terms at
+    both its ends are below 1e-300 (the pmf falls off geometrically beyond them, so what is left out
+    is below 1e-290), so the cost grows with sqrt(n).  Replaces scipy.stats.binom, whose import alone
+    takes about a second of every campaign's start.
+    """
+    if p <= 0.0 or p >= 1.0:
+        first = 0 if p <= 0.0 else n
+        return first, np.ones(1)
+    lgamma = np.frompyfunc(math.lgamma, 1, 1)
+
+    def log_pmf(k):
+        return (math.lgamma(n + 1.0) - lgamma(k + 1.0).astype(float) - lgamma(n - k + 1.0).astype(float)
+                + k * math.log(p) + (n - k) * math.log1p(-p))
+
+    half = 40.0 * math.sqrt(n * p * (1.0 - p)) + 50.0
+    while True:
+        first, last = max(0, int(n * p - half)), min(n, int(n * p + half))
+        ends = log_pmf(np.array([first, last], dtype=float))
+        if (first == 0 or ends[0] < -691.0) and (last == n or ends[1] < -691.0):  # exp(-691) = 1e-300
+            break
+        half *= 2.0
+    return first, np.cumsum(np.exp(log_pmf(np.arange(first, last + 1, dtype=float))))
 
 
 def tails(values: np.ndarray) -> dict[str, float]:

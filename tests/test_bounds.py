@@ -81,7 +81,7 @@ def test_no_smooth_bank_history_flies_farther_than_lift_up_on_the_worst_draw(ref
         profile = linear.parameters(v_high_ms=6750.0, v_low_ms=503.0, bank_at_v_high_deg=hi, bank_at_v_low_deg=lo)
         prm = parameter_vector(setup, "linear-bank", WORST, profile)
         out = np.zeros(ly.N_OUT)
-        fly(initial_state(setup), prm, linear.index, np.zeros((2, ly.N_REF)), NO_TABLE, 0.2, 0,
+        fly(initial_state(setup), prm, linear.kernels, np.zeros((2, ly.N_REF)), NO_TABLE, 0.2, 0,
             np.zeros((0, ly.N_RECORD)), out)
         reached.append(out[ly.O_Y0 + ly.Y_S] / 1e3)
     for law in ("nussbaum", "hgogl"):

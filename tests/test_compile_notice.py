@@ -29,7 +29,7 @@ def test_a_cold_compile_is_announced_once_and_a_cached_one_is_silent(tmp_path):
     cold = _run(tmp_path, cache)
     assert cold.returncode == 0, cold.stderr
     assert cold.stdout.strip() == "7.0"
-    notices = [l for l in cold.stderr.splitlines() if "compiling the kernels" in l]
+    notices = [l for l in cold.stderr.splitlines() if "entryguide: compiling kernels" in l]
     assert len(notices) == 1, cold.stderr  # two kernels compiled, one line
     assert str(cache / "entryguide") in notices[0]
     warm = _run(tmp_path, cache)

@@ -1,4 +1,5 @@
-"""The compiled-kernel cache: outside the package, keyed by every kernel source, never stale."""
+"""The compiled-kernel cache: outside the package, keyed by every kernel source (each law module on its own),
+never stale."""
 import json
 import os
 import re
@@ -9,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from entryguide._jit import PACKAGE_DIR, cache_key, kernel_sources
+from entryguide._jit import PACKAGE_DIR, cache_key, kernel_sources, law_module_digest, law_modules
 
 KEY = re.compile(r"^py\d+\.\d+-numba[0-9][0-9A-Za-z.+-]*-[0-9a-f]{16}$")
 
@@ -48,10 +49,60 @@ def test_key_covers_every_kernel_file_and_nothing_else(tmp_path):
         p = pkg / edit
         p.write_text(p.read_text() + "\n# edited\n")
         seen.add(key(pkg))
+    (pkg / "core" / "laws" / "base.py").write_text((pkg / "core" / "laws" / "base.py").read_text() + "\n# edited\n")
+    seen.add(key(pkg))  # the law contract is shared
     (pkg / "core" / "new_folder").mkdir()
     (pkg / "core" / "new_folder" / "new_law.py").write_text("X = 1\n")  # a new file in a new kernel folder
     seen.add(key(pkg))
-    assert len(seen) == 5  # every kernel edit gave a new key
+    assert len(seen) == 6  # every shared kernel edit gave a new key
+
+
+def test_a_law_module_is_keyed_on_its_own_source_and_the_law_modules_it_imports(tmp_path):
+    """Editing or adding a law leaves the shared key (the loop's machine code) and every other law's stamp alone."""
+    pkg = copy_package(tmp_path)
+    key, digest = cache_key.__wrapped__, law_module_digest.__wrapped__
+    laws = pkg / "core" / "laws"
+    assert {p.name for p in law_modules(pkg)} >= {"nussbaum.py", "hgogl.py", "fnpeg.py", "fnpeg_adaptive.py"}
+    assert not {"base.py", "__init__.py"} & {p.name for p in law_modules(pkg)}
+    assert not set(law_modules(pkg)) & set(kernel_sources(pkg))
+
+    def stamps():
+        return key(pkg), {p.name: digest(p) for p in law_modules(pkg)}
+
+    k0, s0 = stamps()
+    hgogl = laws / "hgogl.py"
+    hgogl.write_text(hgogl.read_text() + "\n# edited\n")
+    k1, s1 = stamps()
+    assert k1 == k0 and s1["hgogl.py"] != s0["hgogl.py"]
+    assert {n: d for n, d in s1.items() if n != "hgogl.py"} == {n: d for n, d in s0.items() if n != "hgogl.py"}
+    # fnpeg-adaptive imports fnpeg (from entryguide.core.laws import fnpeg): an edit of fnpeg is one of it too
+    fnpeg = laws / "fnpeg.py"
+    fnpeg.write_text(fnpeg.read_text() + "\n# edited\n")
+    k2, s2 = stamps()
+    assert k2 == k0 and s2["fnpeg.py"] != s1["fnpeg.py"] and s2["fnpeg_adaptive.py"] != s1["fnpeg_adaptive.py"]
+    assert s2["nussbaum.py"] == s0["nussbaum.py"]
+    # a new law (its module and its line in the registry) changes nothing that was there
+    (laws / "demo_bank.py").write_text("from entryguide.core.laws.fnpeg import LAW\n")
+    registry = laws / "__init__.py"
+    registry.write_text(registry.read_text().replace('"fnpeg_adaptive")', '"fnpeg_adaptive", "demo_bank")'))
+    k3, s3 = stamps()
+    assert k3 == k0 and {n: d for n, d in s3.items() if n != "demo_bank.py"} == s2
+    assert s3["demo_bank.py"] != digest(fnpeg)  # its own source and fnpeg's, which it imports
+
+
+def test_only_the_flown_law_and_the_reference_designer_compile(tmp_path):
+    """A fresh process that flies nussbaum loads (or compiles) that law's kernels and the reference
+    designer's, one loop, and no other law's kernels."""
+    code = ("import json\nfrom entryguide.simulate import fly_entry\nfrom entryguide.model import Setup\n"
+            "from entryguide.core import loop\nfrom entryguide.core.laws import LAWS\n"
+            "fly_entry(Setup(), 'nussbaum')\n"
+            "print(json.dumps([len(loop.fly.signatures), sorted(l.name for l in LAWS if l.command.signatures)]))\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    n_loops, compiled = json.loads(r.stdout)
+    assert n_loops == 1 and "nussbaum" in compiled
+    assert set(compiled) <= {"nussbaum", "linear-bank"}  # linear-bank only if the reference was designed here
 
 
 def test_cache_is_written_outside_the_package_under_its_key(tmp_path):

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from entryguide.stats import percentile_interval, tails
+from entryguide.stats import binomial_cdf, percentile_interval, tails
 
 
 def test_median_interval_of_twenty_is_the_sixth_to_the_fifteenth_value():
@@ -52,3 +52,12 @@ def test_intervals_cover_the_true_percentile_at_least_at_their_level():
         hits += lo <= true_p90 <= hi
     # conservative intervals: coverage >= 95 % (3 binomial sigmas of slack for the simulation)
     assert hits / trials >= 0.95 - 3 * math.sqrt(0.95 * 0.05 / trials)
+
+
+@pytest.mark.parametrize("n, p", [(30, 0.3), (1000, 0.00135), (2000, 0.5), (5000, 0.99)])
+def test_binomial_cdf_is_the_definition_over_the_window_that_carries_the_mass(n, p):
+    first, cdf = binomial_cdf(n, p)
+    ref = _binom_cdf(n, p)
+    np.testing.assert_allclose(cdf, ref[first:first + len(cdf)], rtol=1e-11, atol=1e-300)
+    assert abs(cdf[-1] - 1.0) < 1e-10  # nothing of the mass is left out above the window (lgamma rounding: 1e-11)
+    assert first == 0 or ref[first - 1] < 1e-290  # nor below it

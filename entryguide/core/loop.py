@@ -2,8 +2,9 @@
 
 ``fly`` integrates one entry and returns a status code (never raises);
 ``fly_batch`` flies many parameter vectors in one call (one task of a campaign).
-The law is reached only through the registry dispatchers of
-:mod:`entryguide.core.laws`; nothing here names a law.
+The law is the argument ``law``: its kernels as first-class functions
+(:class:`entryguide.core.laws.base.Kernels`), called through their addresses; nothing here
+names a law, and the loop compiles once for all of them.
 
 Two ways to run the law:
 
@@ -36,7 +37,7 @@ from entryguide.core.atmosphere import gravity, has_profile
 from entryguide.core.drag import drag_rate_p_trig
 from entryguide.core.dynamics import aero_accelerations, aero_loads, plant_derivatives, rotation_terms
 from entryguide.core.lateral import initial_sign, reversal_margin
-from entryguide.core.laws import law_activate, law_command, law_cycle, law_derivatives, law_project
+from entryguide.core.laws.base import law_activate, law_command, law_cycle, law_derivatives, law_project
 from entryguide.core.sensing import sense
 
 EVENT_NONE = -1
@@ -345,7 +346,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     ----------
     y0 : (N_STATE,) initial state, SI
     prm : (N_PARAM,) parameters, SI (generic block and the law's block)
-    law : the law's index in entryguide.core.laws.LAWS
+    law : the law's kernels (entryguide.core.laws.base.kernels)
     ref : (n, N_REF) reference table on the grid P_REF_DT
     tab : the law's own table (2-D; (1, 1) when it has none)
     dt : RK4 step, s
@@ -385,7 +386,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     # limits are then placed on the step's dense output (a quarter of the cost), terminal events, the
     # activation and reversals still by partial RK4 steps
     profiled = has_profile(prm)
-    active = 0
+    active = np.int64(0)  # not the literal 0: one compiled right-hand side, not two
     t = 0.0
     sat_time = 0.0
     max_err = 0.0
@@ -418,7 +419,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, k1, aux)
     if lateral:
         y[ly.Y_BANK_SIGN] = initial_sign(meas, prm)
-    if feedback and not sampled and event_value(EVENT_ACTIVATION, y, aux, prm) <= 0.0:
+    if feedback and not sampled and event_value(np.int64(EVENT_ACTIVATION), y, aux, prm) <= 0.0:
         active = 1
         t_act = 0.0
         activate_feedback(t, y, prm, law, ref, tab, meas, held, k1, aux)

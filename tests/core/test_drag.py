@@ -18,7 +18,7 @@ def _fly_recorded(factors, bank_deg):
     prm = parameter_vector(s, "open-loop", factors, law_parameters(s, "open-loop", bank_deg))
     traj = np.zeros((40000, ly.N_RECORD))
     out = np.zeros(ly.N_OUT)
-    n = fly(initial_state(s), prm, get_law("open-loop").index, np.zeros((2, ly.N_REF)), NO_TABLE, DT, 1, traj, out)
+    n = fly(initial_state(s), prm, get_law("open-loop").kernels, np.zeros((2, ly.N_REF)), NO_TABLE, DT, 1, traj, out)
     return s, prm, traj[: n - 1]  # drop the located terminal row (off the grid)
 
 

@@ -30,7 +30,7 @@ from entryguide.model import Factors, Setup, initial_state, parameter_vector
 from entryguide.simulate import NO_TABLE, law_parameters
 
 A1, A2, A3, E0 = 1.982, 3.0, 0.1, 6.5
-NUSSBAUM = get_law("nussbaum").index
+NUSSBAUM = get_law("nussbaum").kernels
 A_GSTAR, A_GSTAR_RATE = nussbaum_module.A_GSTAR, nussbaum_module.A_GSTAR_RATE
 
 

@@ -27,7 +27,7 @@ NO_REF = np.zeros((2, ly.N_REF))
 def _open_loop(setup, factors, bank_deg, dt):
     prm = parameter_vector(setup, "open-loop", factors, law_parameters(setup, "open-loop", bank_deg))
     out = np.zeros(ly.N_OUT)
-    fly(initial_state(setup), prm, get_law("open-loop").index, NO_REF, NO_TABLE, dt, 0, np.zeros((0, ly.N_RECORD)), out)
+    fly(initial_state(setup), prm, get_law("open-loop").kernels, NO_REF, NO_TABLE, dt, 0, np.zeros((0, ly.N_RECORD)), out)
     return out
 
 

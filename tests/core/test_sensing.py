@@ -83,7 +83,7 @@ def test_profile_multiplies_the_density_and_the_true_drag_rate_follows_it():
     dt = 0.01
     traj = np.zeros((40000, ly.N_RECORD))
     out = np.zeros(ly.N_OUT)
-    n = fly(initial_state(SETUP), prm, get_law("open-loop").index, np.zeros((2, ly.N_REF)), NO_TABLE, dt, 1, traj,
+    n = fly(initial_state(SETUP), prm, get_law("open-loop").kernels, np.zeros((2, ly.N_REF)), NO_TABLE, dt, 1, traj,
             out)
     rows = traj[: n - 1]
     drag = rows[:, ly.R_AUX0 + ly.A_DRAG]
@@ -101,7 +101,7 @@ def test_entry_offsets_reach_the_initial_state():
     prm = _prm(P_ENTRY_DR=1500.0, P_ENTRY_DV=-20.0, P_ENTRY_DGAMMA=math.radians(0.2), P_ENTRY_DHEADING=0.01)
     traj = np.zeros((10, ly.N_RECORD))
     out = np.zeros(ly.N_OUT)
-    fly(initial_state(SETUP), prm, get_law("open-loop").index, np.zeros((2, ly.N_REF)), NO_TABLE, 0.2, 1000, traj, out)
+    fly(initial_state(SETUP), prm, get_law("open-loop").kernels, np.zeros((2, ly.N_REF)), NO_TABLE, 0.2, 1000, traj, out)
     y0 = initial_state(SETUP)
     first = traj[0, 1:1 + ly.N_STATE]
     assert first[ly.Y_R] == y0[ly.Y_R] + 1500.0 and first[ly.Y_V] == y0[ly.Y_V] - 20.0

@@ -2,7 +2,7 @@
 
 A law is one module in this package that ends with ``LAW = Law(...)`` and is registered by one
 line (its module name in ``entryguide.core.laws.MODULES``).  The loop reaches it only through
-the dispatchers there; the integrator, the event location, the plant and the framework around
+its kernels (:func:`kernels`, below); the integrator, the event location, the plant and the framework around
 them (config, campaigns, statistics, report) never name a law: what a law needs from them, it
 declares in its :class:`Law` (parameters and their checks, tuning knobs, report panels, colour).
 
@@ -33,12 +33,24 @@ Slots are derived from the lists, never numbered by hand: ``P_K1 = parameter_slo
 "k1_per_s2")`` is ``P_LAW0 + i`` for the i-th parameter (read in SI by the kernels), and likewise
 :func:`state_slot` (``Y_LAW0 + i``) and :func:`diagnostic_slot` (``A_LAW0 + i``); registration
 checks that every block fits.
+
+How the loop reaches a law: :func:`kernels` gives its five kernels as a :class:`Kernels` tuple,
+which numba types as first-class functions of the signatures below (:data:`KERNELS_TYPE`), so
+the loop is compiled once for every law and calls the flown law's machine code through its
+address; each law's kernels compile on their own, the first time the law flies.
 """
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
+import numba
+from numba.core import types
+from numba.extending import typeof_impl
+
+from entryguide._jit import njit
 from entryguide.core import layout as ly
 
 
@@ -205,3 +217,102 @@ def validate(module) -> Law:
     if law.configurable and not law.parameters:
         fail("configurable", "a configurable law needs parameters")
     return law
+
+
+# ------------------------------------------------------------ the kernels ----
+# The contract's signatures (arrays are C-contiguous float64: y, meas, prm, aux and dy 1-D, tab 2-D).
+
+_VEC = types.Array(types.float64, 1, "C")
+_TAB = types.Array(types.float64, 2, "C")
+COMMAND_SIGNATURE = types.float64(types.float64, _VEC, _VEC, _VEC, _TAB, _VEC)  #: command and cycle
+DERIVATIVES_SIGNATURE = types.none(types.float64, _VEC, _VEC, _VEC, _TAB, _VEC, _VEC)
+ACTIVATE_SIGNATURE = types.none(types.float64, _VEC, _VEC, _VEC, _TAB, _VEC)
+PROJECT_SIGNATURE = types.boolean(_VEC, _VEC)
+#: the signatures of (command, derivatives, activate, cycle, project), in that order
+SIGNATURES = (COMMAND_SIGNATURE, DERIVATIVES_SIGNATURE, ACTIVATE_SIGNATURE, COMMAND_SIGNATURE, PROJECT_SIGNATURE)
+#: what the loop's ``law`` argument is to numba: a tuple of first-class functions
+KERNELS_TYPE = types.Tuple(tuple(types.FunctionType(sig) for sig in SIGNATURES))
+
+
+class Kernels(tuple):
+    """A law's (command, derivatives, activate, cycle, project) kernels, as the loop takes them (``law``)."""
+
+
+@typeof_impl.register(Kernels)
+def _typeof_kernels(value, context):
+    return KERNELS_TYPE  # first-class functions: one compiled loop serves every law
+
+
+@njit
+def no_derivatives(t, y, meas, prm, tab, dy, aux):
+    """A law without states."""
+    return
+
+
+@njit
+def no_activation(t, y, meas, prm, tab, aux):
+    """Nothing to reset when the feedback switches on."""
+    return
+
+
+@njit
+def ode_cycle(t, y, meas, prm, tab, aux):
+    """An ODE law: the loop holds ``command``'s demand and integrates ``derivatives``."""
+    return math.nan
+
+
+@njit
+def no_projection(y, prm):
+    """States without bounds."""
+    return False
+
+
+@functools.lru_cache(maxsize=None)
+def _compiled(function, signature):
+    """``function`` compiled (or loaded from the kernel cache) for exactly ``signature``, return type included."""
+    if isinstance(function, numba.core.dispatcher.Dispatcher):
+        function.compile(signature)  # the declared return type: a first-class call trusts it
+    return function
+
+
+def kernels(law: Law) -> Kernels:
+    """The five kernels of ``law`` (defaults filled in), compiled for the contract's signatures.
+
+    Only the laws whose kernels are asked for compile: a campaign, ``single`` or ``compare-laws``
+    compiles the laws it flies and no others.
+    """
+    found = (law.command, law.derivatives or no_derivatives, law.activate or no_activation,
+             law.cycle or ode_cycle, law.project or no_projection)
+    return Kernels(_compiled(f, sig) for f, sig in zip(found, SIGNATURES))
+
+
+# The loop's calls of the flown law (inlined into the loop: each is one call through the law's address).
+
+@njit(inline="always")
+def law_command(law, t, y, meas, prm, tab, aux):
+    """The cos(sigma) demand of the law with kernels ``law`` (before saturation), -."""
+    return law[0](t, y, meas, prm, tab, aux)
+
+
+@njit(inline="always")
+def law_derivatives(law, t, y, meas, prm, tab, dy, aux):
+    """The derivatives of the law's states into ``dy``."""
+    law[1](t, y, meas, prm, tab, dy, aux)
+
+
+@njit(inline="always")
+def law_activate(law, t, y, meas, prm, tab, aux):
+    """Reset the law's states as its feedback switches on."""
+    law[2](t, y, meas, prm, tab, aux)
+
+
+@njit(inline="always")
+def law_cycle(law, t, y, meas, prm, tab, aux):
+    """The law's discrete update at a guidance-cycle instant: the demand to hold, or nan for an ODE law."""
+    return law[3](t, y, meas, prm, tab, aux)
+
+
+@njit(inline="always")
+def law_project(law, y, prm):
+    """Keep the law's states inside their bounds; True if they changed."""
+    return law[4](y, prm)

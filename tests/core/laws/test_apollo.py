@@ -47,7 +47,7 @@ def _state(nominal, t_s):
 def _range_flown(nominal, y0, dt=0.05):
     """Downrange flown from ``y0`` to V_f with the reference bank (linear in speed), kernel RK4, m."""
     out = np.zeros(ly.N_OUT)
-    fly(y0, nominal.prm, get("linear-bank").index, np.zeros((2, ly.N_REF)), np.zeros((1, 1)), dt, 0,
+    fly(y0, nominal.prm, get("linear-bank").kernels, np.zeros((2, ly.N_REF)), np.zeros((1, 1)), dt, 0,
         np.zeros((0, ly.N_RECORD)), out)
     assert out[ly.O_STATUS] == ly.STATUS_OK
     return out[ly.O_Y0 + ly.Y_S] - y0[ly.Y_S]
