@@ -125,8 +125,9 @@ class Plan:
             data["earlier"] = [[runs, fp] for runs, fp in self.earlier]
         return data
 
-    @property
+    @cached_property
     def fingerprint(self) -> str:
+        """16 hex digits of a SHA-256 of the plan (every part carries it), computed once: a few ms each time."""
         blob = json.dumps(self.to_dict(), sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 

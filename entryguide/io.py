@@ -132,6 +132,11 @@ def read_table(path: str | Path, columns: list[str] | None = None, categories: l
 ROW_GROUP_ROWS = 16_384  # rows per row group of a file written by parquet_appender (its memory: ~1 kB a row)
 
 
+def _as_type(column, type_):
+    """``column`` cast to ``type_`` (itself when it has that type already: a cast costs even then)."""
+    return column if column.type == type_ else column.cast(type_)
+
+
 @contextmanager
 def parquet_appender(path: str | Path, schema: pa.Schema, metadata: dict | None = None,
                      row_group_rows: int = ROW_GROUP_ROWS):
@@ -164,8 +169,9 @@ def parquet_appender(path: str | Path, schema: pa.Schema, metadata: dict | None 
 
         def append(table: pa.Table) -> None:
             nonlocal rows
-            columns = [table.column(f.name).cast(f.type) if f.name in table.column_names else
-                       pa.nulls(table.num_rows, f.type) for f in schema]
+            have = set(table.column_names)
+            columns = [_as_type(table.column(f.name), f.type) if f.name in have else pa.nulls(table.num_rows, f.type)
+                       for f in schema]
             small.append(pa.Table.from_arrays(columns, schema=schema))
             rows += table.num_rows
             if len(small) >= 32:
