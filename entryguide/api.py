@@ -643,7 +643,7 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
             from entryguide.studies import STUDIES
 
             say(campaign_report(campaign))  # the campaign's numbers first; the extras take longer
-            fly_extras(folder, result.plan, result.manifest["workers"], STUDIES, say)
+            fly_extras(folder, result.plan, result.manifest["workers"], STUDIES, say, backend=choice)
             write_report(folder, command, STUDIES)
     return campaign
 
@@ -774,7 +774,8 @@ def build_report(folder: PathLike, *, fly_nominal: bool = False, log: Callable[[
     command = _command or f"python: entryguide.build_report({str(folder)!r}, fly_nominal={fly_nominal})"
     check_finished(folder)  # a clear error before anything is written
     with campaign_lock(folder, command):
-        if fly_nominal:  # the same extras as compare-laws, on the campaign's worker count
+        if fly_nominal:  # the same extras as compare-laws, on the campaign's worker count (local processes:
+            # the campaign's cluster may be gone by now)
             from entryguide.extras import fly_extras
 
             plan, _, manifest = load_campaign(folder)

@@ -3,10 +3,12 @@ ideal loop (at default and at tuned gains), each study's extras.
 
 ``compare-laws`` (``entryguide.run_campaign(report=True)``) and ``report --fly-nominal``
 (``entryguide.build_report(fly_nominal=True)``) both call :func:`fly_extras`, with the campaign's
-worker count; the report reads what it stored and flies nothing.
+worker count and backend: on a Dask backend the extras fly on that cluster too (one connection for
+all of them); the report reads what it stored and flies nothing.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 from entryguide.campaign import read_campaign_file
@@ -80,11 +82,30 @@ def tuning_laws(laws) -> list[str]:
     return tunable if len(tunable) >= 2 else []
 
 
-def fly_extras(folder: Path, plan, workers: int, studies=(), say=lambda message: None) -> None:
-    """Fly and store everything a comparison report shows beyond the campaign itself, on ``workers`` processes:
+@contextmanager
+def _flying_on(backend, workers: int):
+    """What the extras' batches fly on: ``workers`` local processes (a pool per batch), or, for a Dask
+    ``backend`` (a :class:`~entryguide.backends.BackendChoice`), that cluster, connected once."""
+    if backend is None or backend.name == "local":
+        yield workers
+        return
+    from entryguide.backends import open_backend
+
+    with open_backend(backend) as opened:
+        yield opened
+
+
+def fly_extras(folder: Path, plan, workers: int, studies=(), say=lambda message: None, backend=None) -> None:
+    """Fly and store everything a comparison report shows beyond the campaign itself, on ``workers`` processes
+    (or on ``backend``, the campaign's :class:`~entryguide.backends.BackendChoice`, when it is Dask):
     the nominal flight of every law, the equal tuning of the laws that declare knobs (in the campaign's own loop),
     the same laws in the ideal loop (for a flight-like loop; at the default gains and tuned again in that loop),
     and the extra flights of every study that applies to the campaign's laws."""
+    with _flying_on(backend, workers) as runner:
+        _fly_extras(folder, plan, runner, studies, say)
+
+
+def _fly_extras(folder: Path, plan, workers, studies, say) -> None:
     from entryguide.tuning import TUNING, TUNING_IDEAL_LOOP, store_tuning
 
     config, laws = plan.config, list(plan.laws)

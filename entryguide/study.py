@@ -23,7 +23,7 @@ class ExtrasContext:
     folder: Path
     config: object  #: entryguide.model.Config of the campaign
     fingerprint: str  #: the campaign plan's fingerprint (stored with the extras: a report knows what they flew for)
-    workers: int
+    workers: object  #: a local worker count, or the campaign's open Dask backend (fly_variants takes either)
     say: Callable[[str], None]
 
 

@@ -87,12 +87,13 @@ def same_runs(runs: pd.DataFrame, flown: pd.DataFrame) -> pd.DataFrame:
 
 
 def fly_variants(variants: list[Variant], base: Setup, reference: Reference, draws: pd.DataFrame,
-                 factors: np.ndarray, workers: int = 1, chunk_size: int = 250) -> pd.DataFrame:
+                 factors: np.ndarray, workers=1, chunk_size: int = 250) -> pd.DataFrame:
     """Fly every variant on every draw; one row per (variant, run) with the terminal values.
 
     ``draws`` carries the ``run`` column of ``factors``' rows.  ``workers`` > 1 flies the chunks
     on that many local worker processes (entryguide.backends: forked where possible, gone with
-    the campaign process); the result is the same.
+    the campaign process); an open backend (the campaign's Dask cluster, from
+    :func:`entryguide.extras.fly_extras`) flies them there.  The result is the same.
     """
     from entryguide.backends import LocalBackend
     from entryguide.campaign import held_lock_fds
@@ -114,7 +115,8 @@ def fly_variants(variants: list[Variant], base: Setup, reference: Reference, dra
         bar.update(len(task[4]))
 
     try:
-        LocalBackend(workers if len(tasks) > 1 else 1, held_lock_fds()).run(_fly_task, None, tasks, done)
+        runner = workers if hasattr(workers, "run") else LocalBackend(workers if len(tasks) > 1 else 1, held_lock_fds())
+        runner.run(_fly_task, None, tasks, done)
     finally:
         bar.close()
     frames = []

@@ -127,6 +127,36 @@ def test_dask_workers_load_the_kernels_from_the_keyed_cache(tmp_path, cluster):
         assert Path(path).is_relative_to(cache_dir()) and hits >= 1 and misses == 0, (path, hits, misses)
 
 
+def test_the_extras_fly_on_the_campaigns_cluster_as_on_local_processes(cluster, monkeypatch):
+    """fly_extras on a Dask backend opens it once and flies every batch there: the same rows as one local process."""
+    import numpy as np
+
+    from entryguide import extras, variants
+    from entryguide.backends import DaskBackend, check_backend
+    from entryguide.model import Setup
+    from entryguide.reference import build_reference
+
+    setup = Setup()
+    reference = build_reference(setup)
+    factors = np.array([[1.0, 1.0, 1.0, 1.0], [1.05, 0.8, 0.7, 1.3], [0.95, 1.2, 1.3, 0.7]])
+    draws = pd.DataFrame({"run": [0, 1, 2]})
+    batch = [variants.Variant("base", "default gains", "hgogl"),
+             variants.Variant("eps", "observer eps x2", "nussbaum", {"observer": {"observer_gain_eps": 0.85}})]
+    local = variants.fly_variants(batch, setup, reference, draws, factors, workers=1, chunk_size=2)
+    flown = []
+
+    def fly_on(folder, plan, workers, studies, say):  # what fly_extras hands to every batch it flies
+        flown.append((workers, variants.fly_variants(batch, setup, reference, draws, factors, workers, chunk_size=2)))
+
+    monkeypatch.setattr(extras, "_fly_extras", fly_on)
+    extras.fly_extras(Path("."), None, 2, backend=check_backend("dask", scheduler=cluster.scheduler_address))
+    extras.fly_extras(Path("."), None, 2, backend=check_backend("local", workers=2))
+    (on_cluster, remote), (on_local, here) = flown
+    assert isinstance(on_cluster, DaskBackend) and on_local == 2  # local: a pool of that many per batch
+    pd.testing.assert_frame_equal(remote, local)
+    pd.testing.assert_frame_equal(here, local)
+
+
 def _pretend_other_code():
     import entryguide.backends as b
 
