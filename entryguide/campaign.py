@@ -464,10 +464,12 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     total = len(plan.laws) * plan.runs + (plan.runs if config.montecarlo.bounds else 0)
     remaining = sum(_law_runs(law, start, stop) for law, start, stop in todo)
     left = sum(stop - start for _, start, stop in todo)
-    if todo:  # compile (or load from the kernel cache) here, before any worker starts
-        fly_many(setup, plan.laws[0], factors[:1], reference)  # one kernel serves every law
-        for law in plan.laws:  # law tables (e.g. Apollo's) are built once, before any worker forks
+    if todo:  # compile (or load from the kernel cache) here, once, before any worker starts
+        for law in plan.laws:  # the loop and each flown law's kernels (no other law's); its table (e.g. Apollo's)
+            fly_many(setup, law, factors[:1], reference)
             law_table(setup, law, reference)
+        if config.montecarlo.bounds:  # the bound flights' own kernels
+            bd.fly_bounds(setup, reference, factors[:1])
     model = factors.model
     records = draws.to_records(index=False)  # the one copy of the draws kept while the chunks fly
     del draws, factors

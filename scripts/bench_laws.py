@@ -7,8 +7,8 @@ Prints, all measured in this one invocation on the draws of the default campaign
     ratio to HGOGL measured in the same pass;
   * the cost of the Gauss-Markov and the profiles atmosphere against constant factors for
     the tracking laws (issue 12: at most 1.5 times);
-  * the cold compile and load time of everything `compare-laws` flies (a fresh process with
-    an empty kernel cache; one loop holds every law), and the warm start of the same process;
+  * the cold compile and load time of the loop and every law's kernels (a fresh process with
+    an empty kernel cache), and the warm start of the same process;
   * with --compile-only, only the compile times: this checkout cold and warm, then a copy of the
     package with docs/examples/demo_bank.py added as a law (one module, one registration line)
     started on this checkout's filled cache, and the same copy with one law's file edited: what a
@@ -31,8 +31,9 @@ ROOT = Path(__file__).resolve().parents[1]
 COMPILE = """
 import time
 t0 = time.perf_counter()
+from entryguide.laws import USER_LAWS
 from entryguide.simulate import compile_kernels
-compile_kernels()
+compile_kernels(laws=USER_LAWS)  # the loop and every law's kernels
 print(f"{time.perf_counter() - t0:.2f}")
 """
 
