@@ -6,6 +6,7 @@ import math
 import pickle
 import sys
 
+import numba
 import numpy as np
 import pytest
 
@@ -168,3 +169,23 @@ def test_config_section_enforces_each_parameters_range(spec):
 @pytest.mark.parametrize("spec", SPECS, ids=IDS)
 def test_idealised_laws_are_labelled_so(spec):
     assert registry.label(spec.name) == (f"{spec.label} (idealisation)" if spec.idealised else spec.label)
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="a plain-Python kernel is not typed")
+def test_a_kernel_that_does_not_fit_the_contract_is_refused_naming_the_law_and_the_kernel():
+    from entryguide._jit import njit
+    from entryguide.core.laws.base import Law, LawSpecError, kernels
+
+    @njit
+    def command(t, y, meas, prm, tab, aux):
+        return 0.0
+
+    @njit
+    def derivatives(t, y):  # two arguments where the loop passes seven
+        return
+
+    bad = Law(name="bad-arity", label="Bad", source="a test", command=command, derivatives=derivatives)
+    with pytest.raises(LawSpecError, match=r"law 'bad-arity': derivatives: does not compile for the loop's signature"):
+        kernels(bad)
+    ok = kernels(Law(name="fits", label="Fits", source="a test", command=command))
+    assert ok[0] is command and len(ok) == 5

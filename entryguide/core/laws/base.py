@@ -267,6 +267,9 @@ def no_projection(y, prm):
     return False
 
 
+KERNEL_FIELDS = ("command", "derivatives", "activate", "cycle", "project")  #: in the order of SIGNATURES
+
+
 @functools.lru_cache(maxsize=None)
 def _compiled(function, signature):
     """``function`` compiled (or loaded from the kernel cache) for exactly ``signature``, return type included."""
@@ -279,11 +282,20 @@ def kernels(law: Law) -> Kernels:
     """The five kernels of ``law`` (defaults filled in), compiled for the contract's signatures.
 
     Only the laws whose kernels are asked for compile: a campaign, ``single`` or ``compare-laws``
-    compiles the laws it flies and no others.
+    compiles the laws it flies and no others.  A kernel that does not compile for its signature is a
+    :class:`LawSpecError` naming the law, the kernel and the signature.
     """
     found = (law.command, law.derivatives or no_derivatives, law.activate or no_activation,
              law.cycle or ode_cycle, law.project or no_projection)
-    return Kernels(_compiled(f, sig) for f, sig in zip(found, SIGNATURES))
+    compiled = []
+    for field, function, signature in zip(KERNEL_FIELDS, found, SIGNATURES):
+        try:
+            compiled.append(_compiled(function, signature))
+        except (numba.core.errors.NumbaError, TypeError) as exc:  # typing fails, or the arity does not fit
+            first = next((line for line in str(exc).splitlines() if line.strip()), type(exc).__name__)
+            raise LawSpecError(f"law {law.name!r}: {field}: does not compile for the loop's signature {signature} "
+                               f"(arrays C-contiguous float64; base.SIGNATURES): {first}") from None
+    return Kernels(compiled)
 
 
 # The loop's calls of the flown law (inlined into the loop: each is one call through the law's address).
