@@ -221,12 +221,9 @@ def table3_markdown(summary: pd.DataFrame, quantities: dict[str, str] = QUANTITI
     head = "| Statistic | " + " | ".join(f"{quantities[q]}, {law_heading(law)}" for q in quantities for law in laws) + " |"
     sep = "|---|" + "---:|" * (len(quantities) * len(laws))
     lines = [head, sep]
+    rows = {(q, law): _row(summary, law, q) for q in quantities for law in laws}  # one look-up per column
     for key, label in STATISTICS.items():
-        cells = []
-        for q in quantities:
-            for law in laws:
-                row = summary[(summary["law"] == law) & (summary["quantity"] == q)].iloc[0]
-                cells.append(fmt(row[key]))
+        cells = [fmt(rows[(q, law)][key]) for q in quantities for law in laws]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
