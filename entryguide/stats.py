@@ -394,7 +394,7 @@ def paired_differences(runs: pd.DataFrame, laws: list[str], against: str | None 
     """Paired differences (same draws) between every pair of laws (or each law against ``against``),
     with 95 % t intervals.  Only runs where both laws reached V_f are paired.
     """
-    from scipy import stats
+    from scipy.special import stdtrit  # Student's t quantile: scipy.stats.t.ppf's own, without scipy.stats' import
 
     out = []
     for a, b in _pairs(laws, against):
@@ -410,7 +410,7 @@ def paired_differences(runs: pd.DataFrame, laws: list[str], against: str | None 
                 d = xa - xb
                 n = len(d)
                 mean = float(d.mean()) if n else math.nan
-                half = float(stats.t.ppf(0.975, n - 1) * d.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+                half = float(stdtrit(n - 1, 0.975) * d.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
                 out.append({"a": a, "b": b, "quantity": q, "absolute": absolute, "n": n, "mean": mean,
                             "ci_low": mean - half, "ci_high": mean + half,
                             "a_better": float(np.mean(np.abs(xa) < np.abs(xb))) if n else math.nan})

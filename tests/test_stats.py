@@ -111,3 +111,21 @@ def test_law_heading_marks_idealisations(name):
     expected = f"{name} (idealisation)" if registry.get(name).idealised else name
     assert law_heading(name) == expected
     assert law_heading("not-a-law") == "not-a-law"
+
+
+def test_paired_differences_are_the_t_interval_of_the_run_by_run_differences():
+    """Four paired runs (a fifth not ok for one law is left out): differences 1, 2, 3, 4 km; the 95 % t interval
+    with 3 degrees of freedom, t = 3.182 (any table of Student's t), written again here."""
+    from entryguide.stats import paired_differences
+
+    a = pd.DataFrame({"law": "a", "run": range(5), "status": "ok",
+                      "downrange_error_km": [1.0, 2.0, 3.0, 4.0, 9.0], "altitude_error_km": [0.0] * 5})
+    b = pd.DataFrame({"law": "b", "run": range(5), "status": ["ok"] * 4 + ["ground"],
+                      "downrange_error_km": [0.0] * 5, "altitude_error_km": [0.0] * 5})
+    row = next(r for r in paired_differences(pd.concat([a, b]), ["a", "b"])
+               if r["quantity"] == "downrange_error_km" and not r["absolute"])
+    d = np.array([1.0, 2.0, 3.0, 4.0])
+    half = 3.182 * d.std(ddof=1) / math.sqrt(4)
+    assert row["n"] == 4 and row["mean"] == pytest.approx(2.5, abs=1e-12)
+    assert row["ci_low"] == pytest.approx(2.5 - half, abs=2e-3) and row["ci_high"] == pytest.approx(2.5 + half, abs=2e-3)
+    assert row["a_better"] == 0.0  # |a| is never below |b| = 0
