@@ -9,12 +9,16 @@ Prints, all measured in this one invocation on the draws of the default campaign
     the tracking laws (issue 12: at most 1.5 times);
   * the cold compile and load time of the loop and every law's kernels (a fresh process with
     an empty kernel cache), and the warm start of the same process;
+  * what each part of the flight-like loop costs when it is on alone in the paper's loop (the 1 Hz
+    guidance cycle, the bank actuator, the lateral logic of configs/flight.toml, the sensor errors of
+    configs/mars-realistic.toml, and its accelerometer noise with the cycle, which noise needs;
+    --only-features for these alone);
   * with --compile-only, only the compile times: this checkout cold and warm, then a copy of the
     package with docs/examples/demo_bank.py added as a law (one module, one registration line)
     started on this checkout's filled cache, and the same copy with one law's file edited: what a
     new or an edited law compiles again.
 
-Usage:  python scripts/bench_laws.py [--runs 300] [--repeat 3] [--no-cold] [--compile-only]
+Usage:  python scripts/bench_laws.py [--runs 300] [--repeat 3] [--no-cold] [--compile-only] [--only-features]
 """
 from __future__ import annotations
 
@@ -45,6 +49,8 @@ def main() -> None:
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile measurement")
     ap.add_argument("--compile-only", action="store_true", help="only the compile times (and of an added law)")
     ap.add_argument("--only-atmosphere", action="store_true", help="only the atmosphere models' costs")
+    ap.add_argument("--only-features", action="store_true",
+                    help="only what each part of the flight-like loop costs, alone in the paper's loop")
     ap.add_argument("--atmosphere-laws", nargs="+", default=["nussbaum", "hgogl"],
                     help="the laws whose atmosphere costs are measured")
     args = ap.parse_args()
@@ -54,15 +60,14 @@ def main() -> None:
 
     from entryguide.campaign import campaign_inputs, plan_with
     from entryguide.config import config_from_dict
-    from entryguide.dispersions import DispersionModel, sample_draws
     from entryguide.laws import CAMPAIGN_LAWS
     from entryguide.model import Config
-    from entryguide.simulate import fly_many, kernel_ms_per_run
+    from entryguide.simulate import kernel_ms_per_run
 
     print(f"{os.cpu_count()} cores; {args.runs} runs of the default campaign's draws; best of {args.repeat}; "
           "process time")
     flight = tomllib.loads((ROOT / "configs" / "flight.toml").read_text())
-    for label, config in (() if args.only_atmosphere else (("paper loop", Config()),
+    for label, config in (() if args.only_atmosphere or args.only_features else (("paper loop", Config()),
                                                             ("flight.toml", config_from_dict(flight)))):
         setup, ref, draws, _ = campaign_inputs(plan_with(config, runs=args.runs).config)
         costs = {law: kernel_ms_per_run(setup, law, draws, ref, args.repeat)[0]
@@ -71,33 +76,37 @@ def main() -> None:
             print(f"{label:12s} {law:15s} {ms:7.3f} ms/run   {ms / costs['hgogl']:5.2f} x hgogl")
 
     base = {"montecarlo": {"runs": args.runs}}
-    models = {
-        "constant factors": base,
-        "gauss-markov 10 %": {**base, "atmosphere": {"perturbation": {"model": "gauss-markov", "sigma_pct": 10.0}}},
-        "profiles (example)": {**base, "atmosphere": {"perturbation": {
-            "model": "profiles", "file": str(ROOT / "configs" / "profiles-example.csv")}}},
-    }
-    for law in args.atmosphere_laws:
-        # the passes alternate between the models (best of 4 x --repeat each): on a shared machine whose
-        # speed drifts by tens of % within a minute, only passes taken side by side give a fair ratio
-        prepared = {}
-        for label, data in models.items():
-            config = config_from_dict(data)
-            setup, ref, _, _ = campaign_inputs(config)
-            prepared[label] = (setup, ref, sample_draws(config), DispersionModel.of(config))
-            fly_many(setup, law, prepared[label][2][:2], ref, model=prepared[label][3])  # compile / load
-        best = dict.fromkeys(models, float("inf"))
-        for _ in range(4 * args.repeat):
-            for label, (setup, ref, draws, model) in prepared.items():
-                t0 = time.process_time()
-                fly_many(setup, law, draws, ref, model=model)
-                best[label] = min(best[label], time.process_time() - t0)
-        costs = {label: b / args.runs * 1e3 for label, b in best.items()}
-        for label, ms in costs.items():
-            print(f"atmosphere {label:20s} {law:9s} {ms:7.3f} ms/run   {ms / costs['constant factors']:5.2f} x "
-                  "constant factors")
+    if not args.only_features:
+        models = {
+            "constant factors": base,
+            "gauss-markov 10 %": {**base, "atmosphere": {"perturbation": {"model": "gauss-markov", "sigma_pct": 10.0}}},
+            "profiles (example)": {**base, "atmosphere": {"perturbation": {
+                "model": "profiles", "file": str(ROOT / "configs" / "profiles-example.csv")}}},
+        }
+        for law in args.atmosphere_laws:
+            costs = _side_by_side(law, models, args)
+            for label, ms in costs.items():
+                print(f"atmosphere {label:20s} {law:9s} {ms:7.3f} ms/run   {ms / costs['constant factors']:5.2f} x "
+                      "constant factors")
+    if not args.only_atmosphere:
+        # what each part of the flight-like loop costs when it is on, alone, in the paper's loop
+        realistic = tomllib.loads((ROOT / "configs" / "mars-realistic.toml").read_text())
+        features = {
+            "paper loop": base,
+            "1 Hz guidance cycle": {**base, "guidance": flight["guidance"]},
+            "bank actuator": {**base, "actuator": flight["actuator"]},
+            "lateral logic": {**base, "lateral": flight["lateral"]},
+            "sensor errors": {**base, "sensors": {k: v for k, v in realistic["sensors"].items()
+                                                    if not k.endswith("_noise_ms2")}},
+            "1 Hz cycle + noise": {**base, "guidance": flight["guidance"], "sensors": realistic["sensors"]},
+            "all of flight.toml": {**base, **{k: v for k, v in flight.items() if k != "montecarlo"}},
+        }
+        for law in args.atmosphere_laws:
+            costs = _side_by_side(law, features, args)
+            for label, ms in costs.items():
+                print(f"feature {label:22s} {law:9s} {ms:7.3f} ms/run   {ms / costs['paper loop']:5.2f} x paper loop")
 
-    if not (args.no_cold or args.only_atmosphere):
+    if not (args.no_cold or args.only_atmosphere or args.only_features):
         with tempfile.TemporaryDirectory() as cache:
             env = dict(os.environ, NUMBA_CACHE_DIR=cache)
             for kind in ("cold (empty cache)", "warm (cache filled)"):
@@ -106,6 +115,30 @@ def main() -> None:
                                        check=True).stdout.strip()
                 print(f"kernels of every law, {kind}: {time.perf_counter() - t0:6.2f} s wall "
                       f"({inner} s inside the process)")
+
+def _side_by_side(law: str, configs: dict, args) -> dict[str, float]:
+    """Kernel ms/run of ``law`` for each config (a dict), the passes alternating between them (best of
+    4 x --repeat each): on a shared machine whose speed drifts by tens of % within a minute, only passes taken
+    side by side give a fair ratio."""
+    from entryguide.campaign import campaign_inputs
+    from entryguide.config import config_from_dict
+    from entryguide.dispersions import DispersionModel, sample_draws
+    from entryguide.simulate import fly_many
+
+    prepared = {}
+    for label, data in configs.items():
+        config = config_from_dict(data)
+        setup, ref, _, _ = campaign_inputs(config)
+        prepared[label] = (setup, ref, sample_draws(config), DispersionModel.of(config))
+        fly_many(setup, law, prepared[label][2][:2], ref, model=prepared[label][3])  # compile / load
+    best = dict.fromkeys(configs, float("inf"))
+    for _ in range(4 * args.repeat):
+        for label, (setup, ref, draws, model) in prepared.items():
+            t0 = time.process_time()
+            fly_many(setup, law, draws, ref, model=model)
+            best[label] = min(best[label], time.process_time() - t0)
+    return {label: b / args.runs * 1e3 for label, b in best.items()}
+
 
 def _compile_seconds(env: dict, cwd: Path) -> tuple[float, str]:
     t0 = time.perf_counter()
