@@ -165,3 +165,26 @@ def test_editing_an_inner_kernel_file_never_flies_stale_code(tmp_path):
     fresh = json.loads(run_copy(tmp_path / "site", PLANT, {"NUMBA_CACHE_DIR": str(tmp_path / "fresh")}, tmp_path))
     assert after == fresh  # bit for bit, key included
     assert after[2] != before[2] and after[:2] != before[:2]  # the edit changed the key and the flight
+
+
+def test_without_a_writable_cache_folder_kernels_compile_in_memory_after_one_warning(monkeypatch):
+    """No folder to cache in (the locator finds none): the kernel's cache, made on its first compile, is numba's
+    null cache, one warning says so, and the kernel still runs."""
+    from numba.core import caching
+    from numba.core.dispatcher import Dispatcher
+
+    from entryguide import _jit
+
+    monkeypatch.setattr(_jit._KeyedLocator, "from_function", classmethod(lambda cls, py_func, py_file: None))
+    monkeypatch.setattr(_jit, "_WARNED", [])
+
+    def triple(x):
+        return 3.0 * x
+
+    kernel = _jit.njit(triple)
+    if not isinstance(kernel, Dispatcher):
+        pytest.skip("plain Python with NUMBA_DISABLE_JIT=1: no cache at all")
+    assert isinstance(kernel._cache, _jit._LazyCache) and kernel._cache._cache is None  # nothing made at import
+    with pytest.warns(RuntimeWarning, match="no compiled-kernel cache"):
+        assert kernel(2.0) == 6.0
+    assert isinstance(kernel._cache.real(), caching.NullCache)
