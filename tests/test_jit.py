@@ -188,3 +188,20 @@ def test_without_a_writable_cache_folder_kernels_compile_in_memory_after_one_war
     with pytest.warns(RuntimeWarning, match="no compiled-kernel cache"):
         assert kernel(2.0) == 6.0
     assert isinstance(kernel._cache.real(), caching.NullCache)
+
+
+def test_no_shared_kernel_file_imports_a_law_module():
+    """The shared key does not cover the law modules: a shared kernel that linked a law's code in would fly a
+    stale law after that law's edit.  So no shared kernel file imports one (the contract, base.py, excepted)."""
+    import ast
+
+    laws = {p.stem for p in law_modules()}
+    for path in kernel_sources():
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([node.module or ""] + [f"{node.module}.{a.name}" for a in node.names]
+                     if isinstance(node, ast.ImportFrom) else
+                     [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            for name in names:
+                parts = name.split(".")
+                if parts[:3] == ["entryguide", "core", "laws"] and len(parts) > 3:
+                    assert parts[3] not in laws, f"{path.relative_to(PACKAGE_DIR)} imports the law module {name}"
