@@ -115,11 +115,12 @@ def campaigns(trees: list[Tree], sizes: list[int]) -> dict:
     walls = {}
     for t in trees:  # unmeasured: compiles (or loads) what a campaign adds to `single` (its batch entry, the bounds)
         t.run("montecarlo", "--runs", "20", "--law", "hgogl", "--no-progress", "--out", str(t.scratch / "mc-warm"))
+    for t in trees:
+        (t.scratch / "no-bounds.toml").write_text("[montecarlo]\nbounds = false\n")
     for n in sizes:
         row = []
         for t in trees:
             cfg = t.scratch / "no-bounds.toml"
-            cfg.write_text("[montecarlo]\nbounds = false\n")
             with_b, _ = t.run("montecarlo", "--runs", str(n), "--law", "hgogl", "--no-progress",
                               "--out", str(t.scratch / f"mc-{n}-b"))
             without, done = t.run("montecarlo", "--runs", str(n), "--law", "hgogl", "--no-progress", "--config",

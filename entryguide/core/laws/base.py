@@ -268,6 +268,7 @@ def no_projection(y, prm):
 
 
 KERNEL_FIELDS = ("command", "derivatives", "activate", "cycle", "project")  #: in the order of SIGNATURES
+KERNEL_DEFAULTS = (None, no_derivatives, no_activation, ode_cycle, no_projection)  #: for a field left None
 
 
 @functools.lru_cache(maxsize=None)
@@ -285,10 +286,9 @@ def kernels(law: Law) -> Kernels:
     compiles the laws it flies and no others.  A kernel that does not compile for its signature is a
     :class:`LawSpecError` naming the law, the kernel and the signature.
     """
-    found = (law.command, law.derivatives or no_derivatives, law.activate or no_activation,
-             law.cycle or ode_cycle, law.project or no_projection)
     compiled = []
-    for field, function, signature in zip(KERNEL_FIELDS, found, SIGNATURES):
+    for field, default, signature in zip(KERNEL_FIELDS, KERNEL_DEFAULTS, SIGNATURES):
+        function = getattr(law, field) or default
         try:
             compiled.append(_compiled(function, signature))
         except (numba.core.errors.NumbaError, TypeError) as exc:  # typing fails, or the arity does not fit
