@@ -64,7 +64,7 @@ from numba.core.dispatcher import Dispatcher
 from numba.core.errors import NumbaExperimentalFeatureWarning
 from numba.core.runtime import rtsys
 
-__all__ = ["njit", "cache_key", "cache_dir", "kernel_sources", "PACKAGE_DIR"]
+__all__ = ["njit", "cache_key", "cache_dir", "kernel_sources", "is_cached", "PACKAGE_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 KERNEL_GLOBS = ("core/**/*.py", "_jit.py")  # every file that defines compiled code
@@ -194,6 +194,10 @@ class _KeyedLocator(caching._CacheLocator):
     def __init__(self, py_func, py_file):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
+        # a module that executes another file's source (core/loop_plain.py: core/loop.py's, with a switch
+        # preset) compiles other code under the same file and line: its name keeps the two apart
+        module = py_func.__module__.rpartition(".")[2]
+        self._variant = "" if module == Path(py_file).stem else "-" + module
         here = Path(py_file).resolve().parent
         try:
             sub = here.relative_to(PACKAGE_DIR).as_posix() or "."
@@ -211,7 +215,7 @@ class _KeyedLocator(caching._CacheLocator):
         return cache_key(), _file_digest(self._py_file)
 
     def get_disambiguator(self):
-        return str(self._lineno)
+        return f"{self._lineno}{self._variant}"
 
     @classmethod
     def from_function(cls, py_func, py_file):
@@ -294,14 +298,28 @@ def _attach_cache(dispatcher) -> None:
     dispatcher._cache = _LazyCache(dispatcher.py_func)
 
 
+def is_cached(dispatcher) -> bool:
+    """Whether the cache holds machine code of ``dispatcher`` for the current sources (True when not compiled)."""
+    if not isinstance(dispatcher, Dispatcher):  # NUMBA_DISABLE_JIT=1: nothing to compile
+        return True
+    cache = dispatcher._cache
+    cache = cache.real() if isinstance(cache, _LazyCache) else cache
+    if not isinstance(cache, _KeyedFunctionCache):
+        return False
+    try:
+        return bool(cache._cache_file._load_index())  # {} when absent, unreadable or of older sources
+    except Exception:
+        return False
+
+
 # ------------------------------------------------------- the compile notice ----
-# A cold compile takes half a minute; numba says nothing meanwhile.  numba announces every
+# A cold compile takes 15-25 s; numba says nothing meanwhile.  numba announces every
 # compile that its cache could not serve ("numba:compile", never for a cache hit): the first
 # one of an entryguide kernel prints one line on stderr, once per process.
 
-COMPILE_NOTICE = ("entryguide: compiling kernels once (the loop about half a minute, each law a few seconds); "
+COMPILE_NOTICE = ("entryguide: compiling kernels once (the loop about 15-25 s, each further law a few seconds); "
                   "the machine code is cached in {folder}")
-COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about half a minute; no writable cache folder, so this "
+COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about 20 s; no writable cache folder, so this "
                            "happens on every run)")
 
 
@@ -352,7 +370,8 @@ def _quiet_wraparound(f):
     return plain
 
 
-def njit(func=None, *, allocates: bool = False, inline: str = "never", wraps_around: bool = False):
+def njit(func=None, *, allocates: bool = False, inline: str = "never", wraps_around: bool = False,
+         internal: bool = False):
     """Compile ``func`` with the project's numba policy (keyed cache, no fastmath, nogil, no refcounting).
 
     ``allocates=True`` for a kernel that creates arrays (it keeps numba's reference
@@ -363,10 +382,15 @@ def njit(func=None, *, allocates: bool = False, inline: str = "never", wraps_aro
     ``wraps_around=True`` for a kernel whose unsigned integer arithmetic overflows on purpose
     (the sensor-noise hash): with ``NUMBA_DISABLE_JIT=1`` it runs without numpy's overflow
     warnings (compiled, nothing changes).
+    ``internal=True`` for a kernel only other kernels call: numba builds it no Python or C
+    entry wrapper (which are compiled, and linked into every caller's module, for nothing;
+    the closed loop's internals compile 2 s faster), and it cannot be called from Python.
     """
     options = dict(cache=False, fastmath=False, nogil=True, error_model="numpy", inline=inline)
     if not allocates:
         options["_nrt"] = False
+    if internal:
+        options.update(no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
     def compile_(f):
         dispatcher = numba.njit(**options)(f)

@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from entryguide import aside, backends
 from entryguide import bounds as bd
-from entryguide import backends
 from entryguide.config import config_from_dict, config_to_dict
 from entryguide.errors import CampaignError, CampaignInterrupted
 from entryguide.io import (
@@ -441,6 +441,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     else:
         check_new_folder(folder)
     config = plan.config
+    aside.start(plan.laws, bounds=config.montecarlo.bounds)  # cold cache: the laws compile beside the loop
     # a configuration without a reference fails here, before any output
     setup, reference, draws, factors = campaign_inputs(config)
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
@@ -469,6 +470,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
             fly_many(setup, law, factors[:1], reference)
             law_table(setup, law, reference)
         if config.montecarlo.bounds:  # the bound flights' own kernels
+            aside.join(aside.BOUNDS)
             bd.fly_bounds(setup, reference, factors[:1])
     model = factors.model
     records = draws.to_records(index=False)  # the one copy of the draws kept while the chunks fly

@@ -31,7 +31,7 @@ from entryguide.errors import ConfigError
 from entryguide.core import layout as ly
 from entryguide.core.atmosphere import gravity
 from entryguide.core.drag import control_gain_g0, drag_accel_f
-from entryguide.core.loop import fly
+from entryguide.core.loop_plain import loop_for
 from entryguide.core.laws import linear_bank
 from entryguide.laws import LawParameters
 from entryguide.laws import get as get_law
@@ -81,8 +81,8 @@ class ReferenceDesignError(ConfigError):
 
 
 
-def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float, record: bool,
-                v_low_ms: float | None = None):
+def _linear_prm(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float,
+                v_low_ms: float | None = None) -> np.ndarray:
     e = setup.entry
     law = get_law(linear_bank.LAW.name)  # the reference designer's own (internal) law
     profile = law.parameters(
@@ -91,12 +91,27 @@ def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: flo
         bank_at_v_high_deg=bank_high_deg,
         bank_at_v_low_deg=bank_low_deg,
     )
-    prm = parameter_vector(setup, law.name, Factors(), profile, ref_dt=dt)
+    return parameter_vector(setup, law.name, Factors(), profile, ref_dt=dt)
+
+
+def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: float, record: bool,
+                v_low_ms: float | None = None, loop=None):
+    prm = _linear_prm(setup, bank_high_deg, bank_low_deg, dt, v_low_ms)
     out = np.zeros(ly.N_OUT)
     n_max = int(setup.targets.time_limit_s / dt) + 4 if record else 0
     traj = np.zeros((n_max, ly.N_RECORD))
-    n = fly(initial_state(setup), prm, law.kernels, _DUMMY_REF, _NO_TABLE, dt, 1 if record else 0, traj, out)
+    n = (loop or loop_for(prm[None, :])).fly(initial_state(setup), prm, get_law(linear_bank.LAW.name).kernels,
+                                             _DUMMY_REF, _NO_TABLE, dt, 1 if record else 0, traj, out)
     return prm, out, traj[:n]
+
+
+def design_loop(setup: Setup):
+    """The loop build (core/loop_plain.loop_for) that ``setup``'s own runs fly: the design's flights fly it.
+
+    A design flies no feature of the loop, so either build flies it alike (bit for bit); flying the
+    one the set-up needs anyway spares a cold start the other's compile.
+    """
+    return loop_for(_linear_prm(setup, 0.0, 0.0, 1.0)[None, :])
 
 
 def terminal_errors_km(setup: Setup, out: np.ndarray) -> tuple[float, float]:
@@ -106,14 +121,14 @@ def terminal_errors_km(setup: Setup, out: np.ndarray) -> tuple[float, float]:
     return s_km - setup.targets.downrange_km, h_km - setup.targets.altitude_final_km
 
 
-def design_bank_profile(setup: Setup, dt: float) -> tuple[float, float, float, float]:
-    """Solve for the linear bank profile hitting Table 1's terminal h and s.
+def design_bank_profile(setup: Setup, dt: float, loop=None) -> tuple[float, float, float, float]:
+    """Solve for the linear bank profile hitting Table 1's terminal h and s (flown by ``loop``, a loop build).
 
     Returns (bank_high_deg, bank_low_deg, downrange_error_km, altitude_error_km).
     """
 
     def residual(x):
-        _, out, _ = _fly_linear(setup, x[0], x[1], dt, record=False)
+        _, out, _ = _fly_linear(setup, x[0], x[1], dt, record=False, loop=loop)
         if out[ly.O_STATUS] != ly.STATUS_OK:
             return np.array([1e3, 1e3])
         return np.array(terminal_errors_km(setup, out))
@@ -165,25 +180,29 @@ def reference_setup(setup: Setup) -> Setup:
 
 def build_reference(setup: Setup) -> Reference:
     """The reference of ``setup``: read from the store when it was designed before, else designed (and stored)."""
-    return _build_reference_cached(reference_setup(setup))
+    return _build_reference_cached(reference_setup(setup), setup)
 
 
 @lru_cache(maxsize=8)
-def _build_reference_cached(setup: Setup) -> Reference:
+def _build_reference_cached(setup: Setup, origin: Setup | None = None) -> Reference:
+    """The reference of ``setup`` (a :func:`reference_setup`), designed with the loop build ``origin``'s runs fly."""
     key = design_key(setup)
     path = stored_path(key)
     ref = read_stored(path, key, setup)
     if ref is None:
-        ref = design(setup)
+        ref = design(setup, None if origin is None else design_loop(origin))
         write_stored(path, key, ref)
     return ref
 
 
-def design(setup: Setup) -> Reference:
-    """Design the bank profile and tabulate the reference on a grid of half the RK4 step (the store unread)."""
+def design(setup: Setup, loop=None) -> Reference:
+    """Design the bank profile and tabulate the reference on a grid of half the RK4 step (the store unread).
+
+    ``loop``: the loop build that flies the design (:func:`design_loop`; default: the plain one).
+    """
     ref_dt = 0.5 * setup.numerics.step_s
-    hi, lo, _, _ = design_bank_profile(setup, ref_dt)
-    _, out, _ = _fly_linear(setup, hi, lo, ref_dt, record=False)
+    hi, lo, _, _ = design_bank_profile(setup, ref_dt, loop)
+    _, out, _ = _fly_linear(setup, hi, lo, ref_dt, record=False, loop=loop)
     # the table continues the same flight (same bank law) below V_f, down to V_f/2 or the
     # ground, so that vehicles slower than nominal still have a reference to track
     extended = replace(setup, targets=replace(setup.targets, speed_final_ms=0.5 * setup.targets.speed_final_ms))
@@ -192,7 +211,8 @@ def design(setup: Setup) -> Reference:
         raise ReferenceDesignError(
             "reference", f"no bank profile flies the nominal vehicle to V_f (best try ends '{status}' at "
             f"t = {out[ly.O_T_FINAL]:.1f} s); check [entry], [targets], [vehicle] and [planet]")
-    prm, _, traj = _fly_linear(extended, hi, lo, ref_dt, record=True, v_low_ms=setup.targets.speed_final_ms)
+    prm, _, traj = _fly_linear(extended, hi, lo, ref_dt, record=True, v_low_ms=setup.targets.speed_final_ms,
+                               loop=loop)
     # the last recorded row is the located terminal point, off the uniform grid
     grid = traj[:-1]
     de, ae = terminal_errors_km(setup, out)

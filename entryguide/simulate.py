@@ -13,9 +13,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from entryguide import aside
 from entryguide import laws as law_registry
 from entryguide.core import layout as ly
-from entryguide.core.loop import fly, fly_batch
+from entryguide.core.loop_plain import loop_for
 from entryguide.deploy import in_box, speed_of_sound_ms
 from entryguide.model import Factors, Setup, cos_bank_max, initial_state, parameter_vector
 from entryguide.reference import Reference, build_reference
@@ -258,6 +259,7 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
     (a mapping or one-row table of a campaign's draw columns) and ``model`` (its
     DispersionModel) fly one run of a campaign exactly; they override ``factors``.
     """
+    aside.start([law])  # cold cache: the law compiles beside the loop (the reference's flights)
     params = law_parameters(setup, law, bank_deg)
     spec = law_registry.get(law)
     if bank_deg is not None:  # a constant bank needs no reference (nor a feasible one)
@@ -279,8 +281,9 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
     every = record_every(setup, record_step_s) if record_step_s else 0
     traj = np.zeros((record_capacity(setup, every) if every else 0, ly.N_RECORD))
     out = np.zeros(ly.N_OUT)
-    n = fly(initial_state(setup), prm, spec.kernels, ref_table, law_table(setup, law, ref), setup.numerics.step_s,
-            every, traj, out)
+    aside.join(law)
+    n = loop_for(prm[None, :]).fly(initial_state(setup), prm, spec.kernels, ref_table, law_table(setup, law, ref),
+                                   setup.numerics.step_s, every, traj, out)
     terminal = {k: (v[0].item() if hasattr(v[0], "item") else v[0])
                 for k, v in terminal_table(setup, out, law).items()}
     terminal["reversal_times_s"] = [float(x) for x in out[ly.O_REVERSAL_T0:ly.O_REVERSAL_T0 + ly.MAX_REVERSALS]
@@ -314,7 +317,8 @@ def fly_many(setup: Setup, law: str, draws, reference: Reference, record_step_s:
     traj = np.zeros((n, record_capacity(setup, every) if every else 0, ly.N_RECORD))
     n_rec = np.zeros(n, dtype=np.int64)
     out = np.zeros((n, ly.N_OUT))
-    fly_batch(initial_state(setup), batch, law_registry.get(law).kernels, reference.table,
+    aside.join(law)
+    loop_for(batch).fly_batch(initial_state(setup), batch, law_registry.get(law).kernels, reference.table,
               law_table(setup, law, reference), setup.numerics.step_s, every, traj, n_rec, out)
     return out, traj, n_rec
 

@@ -92,16 +92,17 @@ def test_a_law_module_is_keyed_on_its_own_source_and_the_law_modules_it_imports(
 
 def test_only_the_flown_law_and_the_reference_designer_compile(tmp_path):
     """A fresh process that flies nussbaum loads (or compiles) that law's kernels and the reference
-    designer's, one loop, and no other law's kernels."""
+    designer's, one loop (the plain one), and no other law's kernels."""
     code = ("import json\nfrom entryguide.simulate import fly_entry\nfrom entryguide.model import Setup\n"
-            "from entryguide.core import loop\nfrom entryguide.core.laws import LAWS\n"
+            "from entryguide.core import loop, loop_plain\nfrom entryguide.core.laws import LAWS\n"
             "fly_entry(Setup(), 'nussbaum')\n"
-            "print(json.dumps([len(loop.fly.signatures), sorted(l.name for l in LAWS if l.command.signatures)]))\n")
+            "print(json.dumps([len(loop_plain.fly.signatures), len(loop.fly.signatures),\n"
+            "                  sorted(l.name for l in LAWS if l.command.signatures)]))\n")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    n_loops, compiled = json.loads(r.stdout)
-    assert n_loops == 1 and "nussbaum" in compiled
+    n_plain, n_full, compiled = json.loads(r.stdout)
+    assert (n_plain, n_full) == (1, 0) and "nussbaum" in compiled  # the paper flies no feature: the plain loop
     assert set(compiled) <= {"nussbaum", "linear-bank"}  # linear-bank only if the reference was designed here
 
 

@@ -94,7 +94,7 @@ def test_a_stored_design_is_the_fresh_design_bit_for_bit(setup, store, monkeypat
     designed = rf._build_reference_cached.__wrapped__(bare)  # not in the store yet: designed and stored
     assert _same(designed, fresh)
     assert len(list(store.glob("*.npz"))) == 1 and not list(store.glob("*.tmp"))
-    monkeypatch.setattr(rf, "fly", _no_flying)
+    monkeypatch.setattr(rf, "loop_for", _no_flying)  # the one way to a loop
     read = rf._build_reference_cached.__wrapped__(bare)  # read back, nothing flown
     assert _same(read, fresh) and read.table.flags.c_contiguous
 

@@ -220,8 +220,8 @@ def test_report_rebuild_is_deterministic_and_flies_nothing(report_dir, monkeypat
     def no_flying(*args, **kwargs):
         raise AssertionError("report must not fly")
 
-    for module, name in ((sim, "fly"), (sim, "fly_batch"), (ref, "fly")):
-        monkeypatch.setattr(module, name, no_flying)
+    for module in (sim, ref):  # loop_for: the one way to a loop (core/loop_plain.py)
+        monkeypatch.setattr(module, "loop_for", no_flying)
     ref._build_reference_cached.cache_clear()
     before = {p.name: p.read_bytes() for p in report_dir.glob("fig*.png")}
     md_before = (report_dir / "report.md").read_text()

@@ -370,7 +370,7 @@ def test_report_rebuild_keeps_the_section_and_flies_nothing(tuned_dir, monkeypat
     def no_flying(*args, **kwargs):
         raise AssertionError("report must not fly")
 
-    monkeypatch.setattr(sim, "fly_batch", no_flying)
+    monkeypatch.setattr(sim, "loop_for", no_flying)  # the one way to a loop
     before = (tuned_dir / "report.md").read_text().split("## Equal tuning")[1].split("\n## ")[0]
     r = runner.invoke(app, ["report", str(tuned_dir)])
     assert r.exit_code == 0, r.output

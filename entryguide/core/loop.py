@@ -24,6 +24,12 @@ actuator's rate and acceleration limits), a bank reversal, and the time events (
 of the reference table, guidance-cycle instants).  Events are placed by regula falsi on
 partial RK4 steps; with a tabulated density profile (whose nodes are not located) the
 switching functions are placed on the step's cubic Hermite dense output instead.
+
+Four of these are features a run may not fly: the sampled guidance, the bank actuator,
+the lateral logic and the density profile.  This module compiles the loop with all of
+them (each decided per run from ``prm``); :mod:`entryguide.core.loop_plain` compiles this
+same source with the switch :data:`FEATURES` off, so that numba drops their code, for the
+runs that fly none (:func:`features_flown`; the paper's set-up is one).
 """
 import math
 
@@ -51,12 +57,26 @@ MAX_SWITCH_EVENTS = 400  # beyond this many located switches (chattering) steps 
 ACTUATOR_SWITCH_FIRST = 4  # switches 0-3 (saturation, the law's kinks) act while the feedback is on;
 # switches 4-7 (actuator limits) whenever the actuator is modelled
 TIME_TOL = 1e-9  # s: a time event closer than this to the step end is taken at the step end
+# compile-time switch: the code of the four features is compiled (True, here) or dropped (False:
+# entryguide.core.loop_plain, which executes this source with it preset); numba prunes a branch on it
+FEATURES = globals().get("FEATURES", True)
 
 
-@njit
+@njit(internal=True)
 def guidance_cycle_s(prm):
     """The cycle the law runs at: its own if it has one, else [guidance] cycle_s (0: continuous), s."""
     return prm[ly.P_LAW_CYCLE] if prm[ly.P_LAW_CYCLE] > 0.0 else prm[ly.P_GUIDANCE_CYCLE]
+
+
+@njit
+def features_flown(prm_batch):
+    """Whether any run (row of ``prm_batch``) flies the sampled guidance, the actuator, the lateral logic or a profile."""
+    flown = False
+    for j in range(prm_batch.shape[0]):
+        prm = prm_batch[j]
+        if guidance_cycle_s(prm) > 0.0 or prm[ly.P_ACTUATOR] != 0.0 or prm[ly.P_LATERAL] != 0.0 or has_profile(prm):
+            flown = True
+    return flown
 
 
 @njit(inline="always")
@@ -83,7 +103,7 @@ def plant_truth(y, prm):
     return drag, lift, g, drag_rate_true, sin_gam, cos_gam
 
 
-@njit
+@njit(internal=True)
 def measure(t, y, prm, ref, noise_index, meas):
     """What the guidance measures at (t, y), with the accelerometer noise of cycle ``noise_index`` (-1: none)."""
     drag, lift, g, drag_rate_true, sin_gam, cos_gam = plant_truth(y, prm)
@@ -105,7 +125,7 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     meas[ly.M_ACTIVE] = active
     for i in range(ly.N_PLANT, ly.N_STATE):
         dy[i] = 0.0
-    sampled = guidance_cycle_s(prm) > 0.0
+    sampled = FEATURES and guidance_cycle_s(prm) > 0.0
     if sampled:
         demand = y[ly.Y_DEMAND_HELD]
         for i in range(ly.A_LAW0, ly.A_SWITCH0):
@@ -128,7 +148,7 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
         aux[ly.A_SWITCH0 + 1] = demand + prm[ly.P_COS_BANK_MAX]
     cos_cmd = clip(demand, prm[ly.P_COS_BANK_MAX])  # |sigma| in [0, 180] deg (or [min, 180 - min])
     sign = y[ly.Y_BANK_SIGN]
-    if prm[ly.P_ACTUATOR] != 0.0:
+    if FEATURES and prm[ly.P_ACTUATOR] != 0.0:
         bank_cmd = sign * math.acos(cos_cmd)
         bank = y[ly.Y_BANK]
         rate, accel = bank_derivatives(bank_cmd, bank, y[ly.Y_BANK_RATE], prm)
@@ -150,7 +170,7 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     if not sampled:
         law_derivatives(law, t, y, meas, prm, tab, dy, aux)
     plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, prm, dy)
-    if prm[ly.P_LATERAL] != 0.0 and not sampled:
+    if FEATURES and prm[ly.P_LATERAL] != 0.0 and not sampled:
         aux[ly.A_LAT_MARGIN] = reversal_margin(meas, sign, prm, aux)
     else:
         aux[ly.A_LAT_MARGIN] = 1.0
@@ -163,7 +183,7 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     aux[ly.A_DEMAND] = demand
 
 
-@njit
+@njit(internal=True)
 def rk4_step(t, y, dt, prm, law, active, ref, tab, meas, held, k1, y_new, k2, k3, k4, y_tmp, aux_tmp):
     """One classical RK4 step of the closed loop from (t, y), given k1 = f(t, y)."""
     n = y.shape[0]
@@ -180,7 +200,7 @@ def rk4_step(t, y, dt, prm, law, active, ref, tab, meas, held, k1, y_new, k2, k3
         y_new[i] = y[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit
+@njit(internal=True)
 def _all_finite(y):
     finite = True
     for i in range(y.shape[0]):
@@ -189,7 +209,7 @@ def _all_finite(y):
     return finite
 
 
-@njit
+@njit(internal=True)
 def event_value(event, y, aux, prm):
     """Signed distance to an event surface at a point with diagnostics ``aux``."""
     # one exit: numba cannot prune the reference counting of array arguments across several returns
@@ -217,7 +237,7 @@ def dense_state(y, k_start, y_end, k_end, dt, tau, y_out):
             y_out[i] = hermite(y[i], y_end[i], k_start[i], k_end[i], s, dt)
 
 
-@njit
+@njit(internal=True)
 def locate_event(event, t, y, k1, dt, f0, f1, y_end, k_end, dense, prm, law, active, ref, tab, meas, held, y_out, k2,
                  k3, k4, y_tmp, aux_tmp, k_tmp):
     """Length of the partial RK4 step from (t, y) to the event surface (s).
@@ -238,7 +258,7 @@ def locate_event(event, t, y, k1, dt, f0, f1, y_end, k_end, dense, prm, law, act
         tau = (a * fb - b * fa) / (fb - fa)
         if not (a < tau < b):
             tau = 0.5 * (a + b)
-        if dense:
+        if FEATURES and dense:
             dense_state(y, k1, y_end, k_end, dt, tau, y_out)
         else:
             rk4_step(t, y, tau, prm, law, active, ref, tab, meas, held, k1, y_out, k2, k3, k4, y_tmp, aux_tmp)
@@ -259,7 +279,7 @@ def locate_event(event, t, y, k1, dt, f0, f1, y_end, k_end, dense, prm, law, act
     return tau
 
 
-@njit
+@njit(internal=True)
 def activate_feedback(t, y, prm, law, ref, tab, meas, held, dy, aux):
     """Switch the law's feedback on at (t, y): the law resets its states; dy and aux at the new state."""
     closed_loop_rhs(t, y, prm, law, np.int64(1), ref, tab, meas, held, dy, aux)
@@ -267,7 +287,7 @@ def activate_feedback(t, y, prm, law, ref, tab, meas, held, dy, aux):
     closed_loop_rhs(t, y, prm, law, np.int64(1), ref, tab, meas, held, dy, aux)
 
 
-@njit
+@njit(internal=True)
 def law_stage(law, t, y, meas, prm, tab, dy, aux):
     """The law's state derivatives at (t, y) with the measurements ``meas`` held (into dy's law block)."""
     for i in range(ly.Y_LAW0, ly.Y_LAW0 + ly.N_LAW_STATE):
@@ -276,7 +296,7 @@ def law_stage(law, t, y, meas, prm, tab, dy, aux):
     law_derivatives(law, t, y, meas, prm, tab, dy, aux)
 
 
-@njit
+@njit(internal=True)
 def sampled_update(t, y, prm, law, active, ref, tab, meas, held, cycle, step, ka, kb, kc, kd, y_tmp, aux_tmp):
     """The law's work at a guidance-cycle instant: the demand to hold, and its states advanced over the cycle.
 
@@ -322,7 +342,7 @@ def sampled_update(t, y, prm, law, active, ref, tab, meas, held, cycle, step, ka
     return demand
 
 
-@njit
+@njit(internal=True)
 def _record(traj, row, t, y, active, aux):
     traj[row, ly.R_T] = t
     for i in range(ly.N_STATE):
@@ -332,7 +352,7 @@ def _record(traj, row, t, y, active, aux):
         traj[row, ly.R_AUX0 + i] = aux[i]
 
 
-@njit
+@njit(internal=True)
 def _sides(aux, sides):
     for j in range(ly.N_SWITCH):
         sides[j] = 1 if aux[ly.A_SWITCH0 + j] > 0.0 else -1
@@ -378,14 +398,14 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     sides = np.zeros(ly.N_SWITCH, dtype=np.int64)
     feedback = prm[ly.P_LAW_FEEDBACK] != 0.0
     cycle = guidance_cycle_s(prm)
-    sampled = cycle > 0.0
-    lateral = prm[ly.P_LATERAL] != 0.0
-    actuator = prm[ly.P_ACTUATOR] != 0.0
+    sampled = FEATURES and cycle > 0.0
+    lateral = FEATURES and prm[ly.P_LATERAL] != 0.0
+    actuator = FEATURES and prm[ly.P_ACTUATOR] != 0.0
     # with a tabulated density profile the plant is only C1 at its nodes, which no step cut handles, and its
     # integration error is metres at the default step (README, "Numerics"): the law's kinks and the actuator's
     # limits are then placed on the step's dense output (a quarter of the cost), terminal events, the
     # activation and reversals still by partial RK4 steps
-    profiled = has_profile(prm)
+    profiled = FEATURES and has_profile(prm)
     active = np.int64(0)  # not the literal 0: one compiled right-hand side, not two
     t = 0.0
     sat_time = 0.0
@@ -608,7 +628,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     return n_rec
 
 
-@njit
+@njit(allocates=True)  # as fly, which it calls: compiled first through this, fly would be typed without NRT
 def fly_batch(y0, prm_batch, law, ref, tab, dt, record_every, traj_batch, n_rec_out, out_batch):
     """Fly every row of ``prm_batch``; results into ``out_batch`` (n, N_OUT).
 

@@ -347,7 +347,7 @@ def test_a_profiled_run_places_the_switching_functions_on_the_dense_output(monke
     partial RK4 steps; without a profile every event by partial RK4 steps."""
     import pandas as pd
 
-    from entryguide.core import loop
+    from entryguide.core import loop, loop_plain
     from entryguide.dispersions import DispersionModel
     from entryguide.model import AtmospherePerturbation
 
@@ -359,6 +359,7 @@ def test_a_profiled_run_places_the_switching_functions_on_the_dense_output(monke
         return located(event, *args)
 
     monkeypatch.setattr(loop, "locate_event", watch)
+    monkeypatch.setattr(loop_plain, "locate_event", watch)  # the run without a profile flies the plain loop
     draws = pd.DataFrame([{"mass_factor": 1.03, "density_factor": 0.85, "cl_factor": 0.8, "cd_factor": 1.2,
                            "atmosphere_seed": np.uint64(12345)}])
     model = DispersionModel(AtmospherePerturbation("gauss-markov", sigma_pct=5.0))

@@ -1,0 +1,107 @@
+"""A cold start's second core: the flown laws' kernels compile in a helper process beside the loop.
+
+On an empty kernel cache the closed loop is two thirds of the compile, and it does not need
+the laws' kernels (it takes them as first-class functions).  :func:`start` runs a helper
+process that compiles the flown laws' kernels (and, for a campaign, the bound flights')
+into the same cache while this process compiles the loop; :func:`join` waits for it where
+this process would compile them itself, and then loads them.  Nothing starts when the loop
+or those kernels are cached, nor with ``NUMBA_DISABLE_JIT=1``.  The helper reads its
+standard input, a pipe from this process, and exits when it closes: it never outlives the
+command.  A failed or slow helper costs only time: this process compiles what it did not.
+
+Run as ``python -m entryguide.aside [--bounds] LAW ...``.
+"""
+from __future__ import annotations
+
+import atexit
+import os
+import subprocess
+import sys
+import threading
+
+BOUNDS = "--bounds"
+JOIN_TIMEOUT_S = 120.0  # beyond this the caller compiles on its own
+# the bound flights' kernel as bounds.fly_physical_extremes calls it (C-contiguous float64 arrays)
+BOUNDS_SIGNATURE = "(float64[::1], float64[:, ::1], float64, float64[:, ::1])"
+
+_pending: dict[str, subprocess.Popen] = {}  # what the running helper compiles -> the helper
+_cached: set[str] = set()  # names seen cached in this process
+
+
+def _is_cached(name: str) -> bool:
+    from entryguide import laws as registry
+    from entryguide._jit import is_cached
+    from entryguide.core import extremes, loop, loop_plain
+
+    if name not in _cached:
+        if name == "loop":
+            hit = is_cached(loop_plain.fly) and is_cached(loop.fly)
+        elif name == BOUNDS:
+            hit = is_cached(extremes.fly_constant_bank_batch)
+        else:
+            hit = is_cached(registry.get(name).law.command)
+        if not hit:
+            return False
+        _cached.add(name)
+    return True
+
+
+def start(laws, bounds: bool = False) -> None:
+    """Compile the kernels of ``laws`` (registered names) and, with ``bounds``, the bound flights' in a helper."""
+    if _pending or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0") or _is_cached("loop"):
+        return  # a helper runs, nothing compiles, or the loop loads at once (the helper would only be waited for)
+    names = [name for name in [*laws, *([BOUNDS] if bounds else [])] if not _is_cached(name)]
+    if not names:
+        return
+    try:
+        helper = subprocess.Popen([sys.executable, "-m", "entryguide.aside", *names], stdin=subprocess.PIPE,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        return
+    atexit.register(_stop, helper)
+    for name in names:
+        _pending[name] = helper
+
+
+def join(name: str) -> None:
+    """Wait (at most JOIN_TIMEOUT_S) for the helper if it compiles ``name`` (a law, or BOUNDS)."""
+    helper = _pending.pop(name, None)
+    if helper is not None:
+        try:
+            helper.wait(timeout=JOIN_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            pass
+        if not any(h is helper for h in _pending.values()):
+            _stop(helper)
+
+
+def _stop(helper: subprocess.Popen) -> None:
+    if helper.poll() is None:
+        helper.kill()
+        helper.wait()
+    if helper.stdin and not helper.stdin.closed:
+        helper.stdin.close()
+
+
+def _exit_with_parent() -> None:
+    sys.stdin.buffer.read()  # returns at end of file: the parent closed the pipe, or died
+    os._exit(0)
+
+
+def main(names: list[str]) -> None:
+    """The helper: compile the kernels of the laws in ``names`` and, with BOUNDS among them, the bound flights'."""
+    threading.Thread(target=_exit_with_parent, daemon=True).start()
+    from entryguide import laws as registry
+
+    for name in names:
+        if name == BOUNDS:
+            from entryguide.core.extremes import fly_constant_bank_batch
+
+            fly_constant_bank_batch.compile(BOUNDS_SIGNATURE)
+        else:
+            registry.get(name).kernels
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
+    os._exit(0)  # not a normal shutdown: the watching thread holds stdin's lock (the interpreter would abort)

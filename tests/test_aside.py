@@ -1,0 +1,44 @@
+"""The cold start's helper (entryguide/aside.py): it compiles the flown law into the shared cache, and it dies
+with its parent."""
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"), reason="compiles")
+
+
+def _env(cache: Path) -> dict:
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_DISABLE_JIT", "XDG_CACHE_HOME")}
+    return dict(env, NUMBA_CACHE_DIR=str(cache))
+
+
+def test_on_a_cold_cache_the_law_compiles_in_the_helper_and_this_process_loads_it(tmp_path):
+    code = ("from entryguide import aside, laws\nfrom entryguide._jit import is_cached\n"
+            "aside.start(['open-loop'])\nhelper = aside._pending['open-loop']\n"
+            "aside.join('open-loop')\n"
+            "print(helper.returncode, is_cached(laws.get('open-loop').law.command))\n"
+            "laws.get('open-loop').kernels\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(tmp_path / "cache"),
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["0", "True"]  # the helper finished and left the law's machine code in the cache
+    assert "compiling" not in r.stderr  # this process compiled none of it: numba's compile notice never fired
+
+
+def test_the_helper_exits_when_its_parent_is_killed(tmp_path):
+    code = ("import os, signal\nfrom entryguide import aside\naside.start(['nussbaum'])\n"
+            "print(aside._pending['nussbaum'].pid, flush=True)\nos.kill(os.getpid(), signal.SIGKILL)\n")
+    parent = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, env=_env(tmp_path / "cache"),
+                              stdout=subprocess.PIPE, text=True, start_new_session=True)
+    helper = int(parent.stdout.readline())
+    parent.wait(timeout=60)
+    stat = Path(f"/proc/{helper}/stat")
+    deadline = time.monotonic() + 20.0  # a nussbaum compile takes longer: it did not run to its end
+    while stat.exists() and stat.read_text().rsplit(")", 1)[1].split()[0] != "Z" and time.monotonic() < deadline:
+        time.sleep(0.1)
+    gone = not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    assert gone, "the helper outlived its parent"
