@@ -343,6 +343,11 @@ class _CompileNotice(numba.core.event.Listener):
             print(text, file=sys.stderr, flush=True)
         except (OSError, ValueError):  # no stderr (closed): compile in silence
             pass
+        for callback in _FIRST_COMPILE:
+            try:
+                callback()
+            except Exception:  # noqa: BLE001 (a helper's failure must never fail the compile it saw)
+                pass
 
     def on_end(self, event):
         pass
@@ -350,6 +355,18 @@ class _CompileNotice(numba.core.event.Listener):
 
 _NOTICE = _CompileNotice()
 numba.core.event.register("numba:compile", _NOTICE)
+_FIRST_COMPILE: list = []
+
+
+def on_first_compile(callback) -> None:
+    """Run ``callback()`` at the first compile of an entryguide kernel in this process, or now if one was.
+
+    A warm start (everything loaded from the cache) never runs it.
+    """
+    if _NOTICE.said:
+        callback()
+    else:
+        _FIRST_COMPILE.append(callback)
 
 
 # the loop takes a law's kernels as first-class functions (entryguide.core.laws.base.Kernels);

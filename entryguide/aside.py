@@ -1,13 +1,14 @@
 """A cold start's second core: the flown laws' kernels compile in a helper process beside the loop.
 
 On an empty kernel cache the closed loop is two thirds of the compile, and it does not need
-the laws' kernels (it takes them as first-class functions).  :func:`start` runs a helper
-process that compiles the flown laws' kernels (and, for a campaign, the bound flights')
-into the same cache while this process compiles the loop; :func:`join` waits for it where
-this process would compile them itself, and then loads them.  Nothing starts when the loop
-or those kernels are cached, nor with ``NUMBA_DISABLE_JIT=1``.  The helper reads its
-standard input, a pipe from this process, and exits when it closes: it never outlives the
-command.  A failed or slow helper costs only time: this process compiles what it did not.
+the laws' kernels (it takes them as first-class functions).  A command names what it will
+fly (:func:`expect`); at its first compile (``_jit.on_first_compile``: never on a warm
+start) a helper process starts that compiles those laws' kernels (and, for a campaign, the
+bound flights') into the same cache while this process compiles the loop; :func:`join`
+waits for it where this process would compile them itself, and then loads them.  Nothing
+starts for what is cached, nor with ``NUMBA_DISABLE_JIT=1``.  The helper reads its standard
+input, a pipe from this process, and exits when it closes: it never outlives the command.
+A failed or slow helper costs only time: this process compiles what it did not.
 
 Run as ``python -m entryguide.aside [--bounds] LAW ...``.
 """
@@ -24,34 +25,37 @@ JOIN_TIMEOUT_S = 120.0  # beyond this the caller compiles on its own
 # the bound flights' kernel as bounds.fly_physical_extremes calls it (C-contiguous float64 arrays)
 BOUNDS_SIGNATURE = "(float64[::1], float64[:, ::1], float64, float64[:, ::1])"
 
+_expected: list[str] = []  # what the command will fly and has not needed yet
 _pending: dict[str, subprocess.Popen] = {}  # what the running helper compiles -> the helper
-_cached: set[str] = set()  # names seen cached in this process
+_hooked: list[bool] = []
+
+
+def expect(laws, bounds: bool = False) -> None:
+    """This command will fly ``laws`` (registered names) and, with ``bounds``, the bound flights."""
+    if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+        return
+    _expected.extend(name for name in [*laws, *([BOUNDS] if bounds else [])] if name not in _expected)
+    if not _hooked:
+        from entryguide._jit import on_first_compile
+
+        _hooked.append(True)
+        on_first_compile(_start)
 
 
 def _is_cached(name: str) -> bool:
     from entryguide import laws as registry
     from entryguide._jit import is_cached
-    from entryguide.core import extremes, loop, loop_plain
+    from entryguide.core import extremes
 
-    if name not in _cached:
-        if name == "loop":
-            hit = is_cached(loop_plain.fly) and is_cached(loop.fly)
-        elif name == BOUNDS:
-            hit = is_cached(extremes.fly_constant_bank_batch)
-        else:
-            hit = is_cached(registry.get(name).law.command)
-        if not hit:
-            return False
-        _cached.add(name)
-    return True
+    if name == BOUNDS:
+        return is_cached(extremes.fly_constant_bank_batch)
+    return is_cached(registry.get(name).law.command)
 
 
-def start(laws, bounds: bool = False) -> None:
-    """Compile the kernels of ``laws`` (registered names) and, with ``bounds``, the bound flights' in a helper."""
-    if _pending or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0") or _is_cached("loop"):
-        return  # a helper runs, nothing compiles, or the loop loads at once (the helper would only be waited for)
-    names = [name for name in [*laws, *([BOUNDS] if bounds else [])] if not _is_cached(name)]
-    if not names:
+def _start() -> None:
+    """Compile in a helper what is expected and not cached (at most one helper at a time)."""
+    names = [name for name in _expected if not _is_cached(name)]
+    if _pending or not names:
         return
     try:
         helper = subprocess.Popen([sys.executable, "-m", "entryguide.aside", *names], stdin=subprocess.PIPE,
@@ -64,7 +68,9 @@ def start(laws, bounds: bool = False) -> None:
 
 
 def join(name: str) -> None:
-    """Wait (at most JOIN_TIMEOUT_S) for the helper if it compiles ``name`` (a law, or BOUNDS)."""
+    """``name`` (a law, or BOUNDS) is needed now: wait (at most JOIN_TIMEOUT_S) if the helper compiles it."""
+    if name in _expected:
+        _expected.remove(name)
     helper = _pending.pop(name, None)
     if helper is not None:
         try:

@@ -441,7 +441,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     else:
         check_new_folder(folder)
     config = plan.config
-    aside.start(plan.laws, bounds=config.montecarlo.bounds)  # cold cache: the laws compile beside the loop
+    aside.expect(plan.laws, bounds=config.montecarlo.bounds)  # a cold start compiles them beside the loop
     # a configuration without a reference fails here, before any output
     setup, reference, draws, factors = campaign_inputs(config)
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None

@@ -259,7 +259,7 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
     (a mapping or one-row table of a campaign's draw columns) and ``model`` (its
     DispersionModel) fly one run of a campaign exactly; they override ``factors``.
     """
-    aside.start([law])  # cold cache: the law compiles beside the loop (the reference's flights)
+    aside.expect([law])  # a cold start compiles the law beside the loop
     params = law_parameters(setup, law, bank_deg)
     spec = law_registry.get(law)
     if bank_deg is not None:  # a constant bank needs no reference (nor a feasible one)

@@ -11,6 +11,10 @@ import pytest
 pytestmark = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"), reason="compiles")
 
 
+# this process's first compile of an entryguide kernel (a small one): what starts the helper
+FIRST_COMPILE = "from entryguide.core.atmosphere import gravity\ngravity(3.4e6, 4.3e13)\n"
+
+
 def _env(cache: Path) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_DISABLE_JIT", "XDG_CACHE_HOME")}
     return dict(env, NUMBA_CACHE_DIR=str(cache))
@@ -18,7 +22,9 @@ def _env(cache: Path) -> dict:
 
 def test_on_a_cold_cache_the_law_compiles_in_the_helper_and_this_process_loads_it(tmp_path):
     code = ("from entryguide import aside, laws\nfrom entryguide._jit import is_cached\n"
-            "aside.start(['open-loop'])\nhelper = aside._pending['open-loop']\n"
+            "aside.expect(['open-loop'])\nassert not aside._pending  # nothing before a compile\n"
+            + FIRST_COMPILE +
+            "helper = aside._pending['open-loop']\n"
             "aside.join('open-loop')\n"
             "print(helper.returncode, is_cached(laws.get('open-loop').law.command))\n"
             "laws.get('open-loop').kernels\n")
@@ -26,11 +32,11 @@ def test_on_a_cold_cache_the_law_compiles_in_the_helper_and_this_process_loads_i
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["0", "True"]  # the helper finished and left the law's machine code in the cache
-    assert "compiling" not in r.stderr  # this process compiled none of it: numba's compile notice never fired
+    assert r.stderr.count("compiling") == 1  # the notice, of gravity's compile; none of the law's compiled here
 
 
 def test_the_helper_exits_when_its_parent_is_killed(tmp_path):
-    code = ("import os, signal\nfrom entryguide import aside\naside.start(['nussbaum'])\n"
+    code = ("import os, signal\nfrom entryguide import aside\naside.expect(['nussbaum'])\n" + FIRST_COMPILE +
             "print(aside._pending['nussbaum'].pid, flush=True)\nos.kill(os.getpid(), signal.SIGKILL)\n")
     parent = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, env=_env(tmp_path / "cache"),
                               stdout=subprocess.PIPE, text=True, start_new_session=True)
@@ -42,3 +48,16 @@ def test_the_helper_exits_when_its_parent_is_killed(tmp_path):
         time.sleep(0.1)
     gone = not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z"
     assert gone, "the helper outlived its parent"
+
+
+def test_a_warm_start_starts_no_helper(tmp_path):
+    """Nothing compiles, so no helper starts (and the expected law is not even looked up in the cache)."""
+    code = ("from entryguide import aside\naside.expect(['nussbaum'])\n" + FIRST_COMPILE +
+            "print(bool(aside._pending), aside._expected)\n")
+    cold = subprocess.run([sys.executable, "-c", code],
+                          cwd=tmp_path, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=300)
+    warm = subprocess.run([sys.executable, "-c", code],
+                           cwd=tmp_path, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=300)
+    assert cold.returncode == 0 and warm.returncode == 0, cold.stderr + warm.stderr
+    assert cold.stdout.split()[0] == "True"  # the first run compiled gravity: a helper for nussbaum started
+    assert warm.stdout.split()[0] == "False" and "compiling" not in warm.stderr  # loaded: no compile, no helper

@@ -68,15 +68,15 @@ def guidance_cycle_s(prm):
     return prm[ly.P_LAW_CYCLE] if prm[ly.P_LAW_CYCLE] > 0.0 else prm[ly.P_GUIDANCE_CYCLE]
 
 
-@njit
-def features_flown(prm_batch):
-    """Whether any run (row of ``prm_batch``) flies the sampled guidance, the actuator, the lateral logic or a profile."""
-    flown = False
-    for j in range(prm_batch.shape[0]):
-        prm = prm_batch[j]
-        if guidance_cycle_s(prm) > 0.0 or prm[ly.P_ACTUATOR] != 0.0 or prm[ly.P_LATERAL] != 0.0 or has_profile(prm):
-            flown = True
-    return flown
+def features_flown(prm_batch) -> bool:
+    """Whether any run (row of ``prm_batch``) flies the sampled guidance, the actuator, the lateral logic or a profile.
+
+    Plain Python on the kernels' own Python source (``py_func``): it picks the loop to load, before any is.
+    """
+    cycle_s = getattr(guidance_cycle_s, "py_func", guidance_cycle_s)
+    profiled = getattr(has_profile, "py_func", has_profile)
+    return any(cycle_s(prm) > 0.0 or prm[ly.P_ACTUATOR] != 0.0 or prm[ly.P_LATERAL] != 0.0 or profiled(prm)
+               for prm in prm_batch)
 
 
 @njit(inline="always")

@@ -8,13 +8,12 @@ dense event placement of a density profile.  It flies a run that uses none of th
 time.  :func:`loop_for` picks the loop of a run or batch.
 """
 import sys
-from pathlib import Path
 
 from entryguide.core import loop as loop_full
 
 _DOC = __doc__
 FEATURES = False
-exec(compile(Path(loop_full.__file__).read_bytes(), loop_full.__file__, "exec"))  # our own source, switch preset
+exec(loop_full.__loader__.get_code(loop_full.__name__))  # loop.py's code (its bytecode cache), the switch preset
 __doc__ = _DOC
 
 
