@@ -298,6 +298,13 @@ def _attach_cache(dispatcher) -> None:
     dispatcher._cache = _LazyCache(dispatcher.py_func)
 
 
+def keeps_cache(dispatcher) -> bool:
+    """Whether ``dispatcher``'s machine code is kept in the keyed cache (False: compiled in memory, or not at all)."""
+    cache = getattr(dispatcher, "_cache", None)
+    cache = cache.real() if isinstance(cache, _LazyCache) else cache
+    return isinstance(cache, _KeyedFunctionCache)
+
+
 def is_cached(dispatcher) -> bool:
     """Whether the cache holds machine code of ``dispatcher`` for the current sources (True when not compiled)."""
     if not isinstance(dispatcher, Dispatcher):  # NUMBA_DISABLE_JIT=1: nothing to compile

@@ -42,19 +42,19 @@ def expect(laws, bounds: bool = False) -> None:
         on_first_compile(_start)
 
 
-def _is_cached(name: str) -> bool:
+def _worth_compiling(name: str) -> bool:
+    """Whether the helper would leave ``name``'s kernels in the cache for this process: cacheable, not cached."""
     from entryguide import laws as registry
-    from entryguide._jit import is_cached
+    from entryguide._jit import is_cached, keeps_cache
     from entryguide.core import extremes
 
-    if name == BOUNDS:
-        return is_cached(extremes.fly_constant_bank_batch)
-    return is_cached(registry.get(name).law.command)
+    kernel = extremes.fly_constant_bank_batch if name == BOUNDS else registry.get(name).law.command
+    return keeps_cache(kernel) and not is_cached(kernel)
 
 
 def _start() -> None:
-    """Compile in a helper what is expected and not cached (at most one helper at a time)."""
-    names = [name for name in _expected if not _is_cached(name)]
+    """Compile in a helper what is expected, cacheable and not cached (at most one helper at a time)."""
+    names = [name for name in _expected if _worth_compiling(name)]
     if _pending or not names:
         return
     try:

@@ -61,3 +61,19 @@ def test_a_warm_start_starts_no_helper(tmp_path):
     assert cold.returncode == 0 and warm.returncode == 0, cold.stderr + warm.stderr
     assert cold.stdout.split()[0] == "True"  # the first run compiled gravity: a helper for nussbaum started
     assert warm.stdout.split()[0] == "False" and "compiling" not in warm.stderr  # loaded: no compile, no helper
+
+
+def test_no_helper_without_a_cache_to_leave_its_work_in(monkeypatch):
+    """With no writable cache folder the helper's compile would be lost: none starts."""
+    from entryguide import _jit, aside
+
+    monkeypatch.setattr(_jit._KeyedLocator, "from_function", classmethod(lambda cls, py_func, py_file: None))
+    monkeypatch.setattr(_jit, "_WARNED", [True])  # the warning of test_jit's own test
+    monkeypatch.setattr(aside, "_expected", ["pd-drag"])
+    monkeypatch.setattr(aside, "_pending", {})
+    from entryguide import laws
+
+    command = laws.get("pd-drag").law.command
+    monkeypatch.setattr(command, "_cache", _jit._LazyCache(command.py_func))  # made anew, without a folder
+    aside._start()
+    assert aside._pending == {}
