@@ -64,7 +64,8 @@ from numba.core.dispatcher import Dispatcher
 from numba.core.errors import NumbaExperimentalFeatureWarning
 from numba.core.runtime import rtsys
 
-__all__ = ["njit", "cache_key", "cache_dir", "kernel_sources", "is_cached", "PACKAGE_DIR"]
+__all__ = ["njit", "cache_key", "cache_dir", "kernel_sources", "is_cached", "keeps_cache", "on_first_compile",
+           "PACKAGE_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 KERNEL_GLOBS = ("core/**/*.py", "_jit.py")  # every file that defines compiled code
@@ -298,19 +299,22 @@ def _attach_cache(dispatcher) -> None:
     dispatcher._cache = _LazyCache(dispatcher.py_func)
 
 
+def _cache_of(dispatcher):
+    """``dispatcher``'s cache itself (a lazy one made now), or None (NUMBA_DISABLE_JIT=1: a plain function)."""
+    cache = getattr(dispatcher, "_cache", None)
+    return cache.real() if isinstance(cache, _LazyCache) else cache
+
+
 def keeps_cache(dispatcher) -> bool:
     """Whether ``dispatcher``'s machine code is kept in the keyed cache (False: compiled in memory, or not at all)."""
-    cache = getattr(dispatcher, "_cache", None)
-    cache = cache.real() if isinstance(cache, _LazyCache) else cache
-    return isinstance(cache, _KeyedFunctionCache)
+    return isinstance(_cache_of(dispatcher), _KeyedFunctionCache)
 
 
 def is_cached(dispatcher) -> bool:
     """Whether the cache holds machine code of ``dispatcher`` for the current sources (True when not compiled)."""
     if not isinstance(dispatcher, Dispatcher):  # NUMBA_DISABLE_JIT=1: nothing to compile
         return True
-    cache = dispatcher._cache
-    cache = cache.real() if isinstance(cache, _LazyCache) else cache
+    cache = _cache_of(dispatcher)
     if not isinstance(cache, _KeyedFunctionCache):
         return False
     try:
@@ -342,10 +346,7 @@ class _CompileNotice(numba.core.event.Listener):
         if not module.startswith("entryguide"):
             return
         self.said = True
-        cached = getattr(dispatcher, "_cache", None)
-        cached = cached.real() if isinstance(cached, _LazyCache) else cached
-        text = (COMPILE_NOTICE.format(folder=cache_dir()) if isinstance(cached, _KeyedFunctionCache)
-                else COMPILE_NOTICE_NO_CACHE)
+        text = COMPILE_NOTICE.format(folder=cache_dir()) if keeps_cache(dispatcher) else COMPILE_NOTICE_NO_CACHE
         try:
             print(text, file=sys.stderr, flush=True)
         except (OSError, ValueError):  # no stderr (closed): compile in silence

@@ -22,23 +22,20 @@ import threading
 
 BOUNDS = "--bounds"
 JOIN_TIMEOUT_S = 120.0  # beyond this the caller compiles on its own
-# the bound flights' kernel as bounds.fly_physical_extremes calls it (C-contiguous float64 arrays)
-BOUNDS_SIGNATURE = "(float64[::1], float64[:, ::1], float64, float64[:, ::1])"
 
 _expected: list[str] = []  # what the command will fly and has not needed yet
 _pending: dict[str, subprocess.Popen] = {}  # what the running helper compiles -> the helper
-_hooked: list[bool] = []
+_hooked = False  # _start is registered with _jit.on_first_compile (with NUMBA_DISABLE_JIT=1 it never runs)
 
 
 def expect(laws, bounds: bool = False) -> None:
     """This command will fly ``laws`` (registered names) and, with ``bounds``, the bound flights."""
-    if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
-        return
+    global _hooked
     _expected.extend(name for name in [*laws, *([BOUNDS] if bounds else [])] if name not in _expected)
     if not _hooked:
         from entryguide._jit import on_first_compile
 
-        _hooked.append(True)
+        _hooked = True
         on_first_compile(_start)
 
 
@@ -101,9 +98,14 @@ def main(names: list[str]) -> None:
 
     for name in names:
         if name == BOUNDS:
+            from numba import types
+
             from entryguide.core.extremes import fly_constant_bank_batch
 
-            fly_constant_bank_batch.compile(BOUNDS_SIGNATURE)
+            # as bounds.fly_physical_extremes calls it (C-contiguous float64 arrays); numba types, not a
+            # string: the cache's index keys an entry by the signature object it was compiled for
+            fly_constant_bank_batch.compile((types.float64[::1], types.float64[:, ::1], types.float64,
+                                             types.float64[:, ::1]))
         else:
             registry.get(name).kernels
 

@@ -180,17 +180,17 @@ def reference_setup(setup: Setup) -> Setup:
 
 def build_reference(setup: Setup) -> Reference:
     """The reference of ``setup``: read from the store when it was designed before, else designed (and stored)."""
-    return _build_reference_cached(reference_setup(setup), setup)
+    return _build_reference_cached(reference_setup(setup), design_loop(setup))
 
 
 @lru_cache(maxsize=8)
-def _build_reference_cached(setup: Setup, origin: Setup | None = None) -> Reference:
-    """The reference of ``setup`` (a :func:`reference_setup`), designed with the loop build ``origin``'s runs fly."""
+def _build_reference_cached(setup: Setup, loop=None) -> Reference:
+    """The reference of ``setup`` (a :func:`reference_setup`), designed (if not stored) by the loop build ``loop``."""
     key = design_key(setup)
     path = stored_path(key)
     ref = read_stored(path, key, setup)
     if ref is None:
-        ref = design(setup, None if origin is None else design_loop(origin))
+        ref = design(setup, loop)
         write_stored(path, key, ref)
     return ref
 

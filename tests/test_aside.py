@@ -20,18 +20,23 @@ def _env(cache: Path) -> dict:
     return dict(env, NUMBA_CACHE_DIR=str(cache))
 
 
-def test_on_a_cold_cache_the_law_compiles_in_the_helper_and_this_process_loads_it(tmp_path):
+def test_on_a_cold_cache_the_kernels_compile_in_the_helper_and_this_process_loads_them(tmp_path):
     code = ("from entryguide import aside, laws\nfrom entryguide._jit import is_cached\n"
-            "aside.expect(['open-loop'])\nassert not aside._pending  # nothing before a compile\n"
+            "aside.expect(['open-loop'], bounds=True)\nassert not aside._pending  # nothing before a compile\n"
             + FIRST_COMPILE +
             "helper = aside._pending['open-loop']\n"
-            "aside.join('open-loop')\n"
+            "aside.join('open-loop')\naside.join(aside.BOUNDS)\n"
             "print(helper.returncode, is_cached(laws.get('open-loop').law.command))\n"
-            "laws.get('open-loop').kernels\n")
+            "laws.get('open-loop').kernels\n"
+            # the bound flights as a campaign flies them: the helper's signature is theirs (nothing compiles again)
+            "import numpy as np\nfrom entryguide.bounds import fly_physical_extremes, physical_setup\n"
+            "from entryguide.core.extremes import fly_constant_bank_batch\nfrom entryguide.model import Setup\n"
+            "fly_physical_extremes(physical_setup(Setup()), np.ones((1, 4)))\n"
+            "print(len(fly_constant_bank_batch.signatures), sum(fly_constant_bank_batch.stats.cache_misses.values()))\n")
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(tmp_path / "cache"),
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.split() == ["0", "True"]  # the helper finished and left the law's machine code in the cache
+    assert r.stdout.split() == ["0", "True", "1", "0"]  # the helper finished; the law and bounds loaded from it
     assert r.stderr.count("compiling") == 1  # the notice, of gravity's compile; none of the law's compiled here
 
 

@@ -215,13 +215,14 @@ def test_report_says_what_was_flown_and_how_to_reproduce(report_dir):
 
 def test_report_rebuild_is_deterministic_and_flies_nothing(report_dir, monkeypatch):
     import entryguide.reference as ref
-    import entryguide.simulate as sim
+    from entryguide.core import loop, loop_plain
 
     def no_flying(*args, **kwargs):
         raise AssertionError("report must not fly")
 
-    for module in (sim, ref):  # loop_for: the one way to a loop (core/loop_plain.py)
-        monkeypatch.setattr(module, "loop_for", no_flying)
+    for build in (loop, loop_plain):  # the loop's two builds: every flight is one of their entry points
+        for name in ("fly", "fly_batch"):
+            monkeypatch.setattr(build, name, no_flying)
     ref._build_reference_cached.cache_clear()
     before = {p.name: p.read_bytes() for p in report_dir.glob("fig*.png")}
     md_before = (report_dir / "report.md").read_text()

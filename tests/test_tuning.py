@@ -365,12 +365,13 @@ def test_report_section_equals_the_statistics_of_the_stored_rows(tuned_dir):
 
 
 def test_report_rebuild_keeps_the_section_and_flies_nothing(tuned_dir, monkeypatch):
-    import entryguide.simulate as sim
+    from entryguide.core import loop, loop_plain
 
     def no_flying(*args, **kwargs):
         raise AssertionError("report must not fly")
 
-    monkeypatch.setattr(sim, "loop_for", no_flying)  # the one way to a loop
+    for build in (loop, loop_plain):  # the loop's two builds: every batch flight is their fly_batch
+        monkeypatch.setattr(build, "fly_batch", no_flying)
     before = (tuned_dir / "report.md").read_text().split("## Equal tuning")[1].split("\n## ")[0]
     r = runner.invoke(app, ["report", str(tuned_dir)])
     assert r.exit_code == 0, r.output
