@@ -14,6 +14,11 @@ from entryguide.model import Config, Factors, initial_state, parameter_vector
 from entryguide.simulate import law_parameters, law_table, record_capacity, record_every
 
 
+# slow: as plain Python (NUMBA_DISABLE_JIT=1, the fast pass) both builds are one source run twice, and the
+# campaign's reference is designed again there (about a minute): the compiled pass is the one that tells
+pytestmark = pytest.mark.slow
+
+
 @pytest.fixture(scope="module")
 def campaign():
     setup, reference, draws, inputs = campaign_inputs(plan_with(Config(), runs=6).config)
@@ -88,7 +93,6 @@ def test_the_switch_cuts_the_code_a_feature_needs(campaign):
     assert np.isnan(plain[ly.O_MAX_ABS_BANK_RATE])
 
 
-@pytest.mark.slow  # two designs: 46 s as plain Python (NUMBA_DISABLE_JIT=1)
 def test_a_reference_is_designed_alike_by_either_build_and_by_the_one_its_set_up_flies():
     from entryguide import reference as rf
     from entryguide.config import load_config
