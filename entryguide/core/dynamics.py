@@ -24,6 +24,32 @@ def model_drag(radius, speed, prm, density_ratio):
 
 
 @njit
+def plant_density(radius, prm):
+    """Density of the (dispersed) plant's atmosphere (Eq. 7 times the profile q(h)), kg/m^3, and q'/q, 1/m.
+
+    rho = f_rho rho0 exp(-h / (f_hs hs)) q(h): the dispersions scale the density and the scale
+    height, and the run's density-ratio profile q(h) multiplies it (q = 1, q'/q = 0 without one).
+    """
+    altitude = radius - prm[ly.P_R0]
+    q, dq = 1.0, 0.0
+    if has_profile(prm):  # no call without one
+        q, dq = profile_ratio(altitude, prm)
+    rho = density(altitude, prm[ly.P_RHO0], prm[ly.P_HS] * prm[ly.P_HS_FACTOR], prm[ly.P_DENSITY_FACTOR]) * q
+    return rho, dq / q
+
+
+@njit
+def drag_and_lift(rho, speed, prm):
+    """Drag and lift accelerations of the (dispersed) plant at density ``rho`` (Eq. 6), m/s^2.
+
+    D = rho v^2 / (2 B) with B = m/(C_D S); dispersions scale m, C_L and C_D.
+    """
+    drag = 0.5 * rho * speed * speed / prm[ly.P_BALLISTIC] * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR]
+    lift = drag * prm[ly.P_LOD] * prm[ly.P_CL_FACTOR] / prm[ly.P_CD_FACTOR]
+    return drag, lift
+
+
+@njit
 def aero_accelerations(radius, speed, prm):
     """Drag and lift accelerations of the (dispersed) plant (Eq. 6), m/s^2, and d ln(q)/dh, 1/m.
 
@@ -31,27 +57,17 @@ def aero_accelerations(radius, speed, prm):
     scale height, and the density-ratio profile q(h).  Returns (D, L, q'/q): the
     profile's part of d ln(rho)/dh (the exponential's is -1/(f_hs hs)).
     """
-    altitude = radius - prm[ly.P_R0]
-    scale_height = prm[ly.P_HS] * prm[ly.P_HS_FACTOR]
-    q, dq = 1.0, 0.0
-    if has_profile(prm):  # no call without one
-        q, dq = profile_ratio(altitude, prm)
-    rho = density(altitude, prm[ly.P_RHO0], scale_height, prm[ly.P_DENSITY_FACTOR]) * q
-    drag = 0.5 * rho * speed * speed / prm[ly.P_BALLISTIC] * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR]
-    lift = drag * prm[ly.P_LOD] * prm[ly.P_CL_FACTOR] / prm[ly.P_CD_FACTOR]
-    return drag, lift, dq / q
+    rho, dlnq_dh = plant_density(radius, prm)
+    drag, lift = drag_and_lift(rho, speed, prm)
+    return drag, lift, dlnq_dh
 
 
 @njit
 def aero_loads(radius, speed, prm):
     """Loads of the (dispersed) plant: sensed deceleration sqrt(D^2 + L^2) (m/s^2), dynamic pressure rho V^2/2 (Pa)
     and the stagnation-point convective heat rate of Sutton & Graves (1971), k sqrt(rho / r_n) V^3 (W/m^2)."""
-    altitude = radius - prm[ly.P_R0]
-    q = 1.0
-    if has_profile(prm):
-        q, _ = profile_ratio(altitude, prm)
-    rho = density(altitude, prm[ly.P_RHO0], prm[ly.P_HS] * prm[ly.P_HS_FACTOR], prm[ly.P_DENSITY_FACTOR]) * q
-    drag, lift, _ = aero_accelerations(radius, speed, prm)
+    rho, _ = plant_density(radius, prm)  # one density for the three
+    drag, lift = drag_and_lift(rho, speed, prm)
     heat = prm[ly.P_HEATING_K] * math.sqrt(rho / prm[ly.P_NOSE_RADIUS]) * speed * speed * speed
     return math.sqrt(drag * drag + lift * lift), 0.5 * rho * speed * speed, heat
 

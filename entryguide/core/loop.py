@@ -110,8 +110,8 @@ def measure(t, y, prm, ref, noise_index, meas):
     sense(t, y, drag, lift, g, drag_rate_true, sin_gam, cos_gam, prm, ref, noise_index, meas)
 
 
-@njit
-def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
+@njit(inline="always")
+def closed_loop_rhs_body(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     """dy/dt of plant, actuator and law states at (t, y); diagnostics into ``aux``.
 
     The guidance sees only ``meas`` (navigation, the sensed D and L of the dispersed
@@ -183,19 +183,27 @@ def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     aux[ly.A_DEMAND] = demand
 
 
+@njit
+def closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
+    """:func:`closed_loop_rhs_body` as a function of its own: the right-hand side wherever it is not an RK4 stage."""
+    closed_loop_rhs_body(t, y, prm, law, active, ref, tab, meas, held, dy, aux)
+
+
 @njit(internal=True)
 def rk4_step(t, y, dt, prm, law, active, ref, tab, meas, held, k1, y_new, k2, k3, k4, y_tmp, aux_tmp):
-    """One classical RK4 step of the closed loop from (t, y), given k1 = f(t, y)."""
+    """One classical RK4 step of the closed loop from (t, y), given k1 = f(t, y).
+
+    The three stages share one inlined right-hand side: a call would pass its dozen arrays, field by
+    field, three times a step (about a sixth of a paper run's time; ``docs/benchmarks.md``).
+    """
     n = y.shape[0]
-    for i in range(n):
-        y_tmp[i] = y[i] + 0.5 * dt * k1[i]
-    closed_loop_rhs(t + 0.5 * dt, y_tmp, prm, law, active, ref, tab, meas, held, k2, aux_tmp)
-    for i in range(n):
-        y_tmp[i] = y[i] + 0.5 * dt * k2[i]
-    closed_loop_rhs(t + 0.5 * dt, y_tmp, prm, law, active, ref, tab, meas, held, k3, aux_tmp)
-    for i in range(n):
-        y_tmp[i] = y[i] + dt * k3[i]
-    closed_loop_rhs(t + dt, y_tmp, prm, law, active, ref, tab, meas, held, k4, aux_tmp)
+    for stage in range(3):
+        k_in = k1 if stage == 0 else (k2 if stage == 1 else k3)
+        k_out = k2 if stage == 0 else (k3 if stage == 1 else k4)
+        c = dt if stage == 2 else 0.5 * dt
+        for i in range(n):
+            y_tmp[i] = y[i] + c * k_in[i]
+        closed_loop_rhs_body(t + c, y_tmp, prm, law, active, ref, tab, meas, held, k_out, aux_tmp)
     for i in range(n):
         y_new[i] = y[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
