@@ -32,8 +32,10 @@ Here every function is cached under ``<root>/entryguide/<key>/`` where
 A law module (``core/laws/<law>.py``; not ``base.py``, the contract, nor ``__init__.py``,
 the registry, which holds no kernels) is keyed on its own: the stamp of each of its
 kernels is the digest of its file and of the law modules it imports
-(:func:`law_module_digest`).  The loop takes a law's kernels as first-class functions
-and never links them in, so editing a law, or adding one, recompiles that law alone.
+(:func:`law_module_digest`).  The full loop takes a law's kernels as first-class functions
+and never links them in; a law's plain loop build (``core/loop_plain.py``) holds its law's
+code, and its stamp carries that law's digests too (``LAW_SOURCES``).  So editing a law, or
+adding one, recompiles that law (its kernels and its plain build) alone.
 Any change to a shared kernel file, or an upgrade, gives a new key: the first run
 compiles once (``scripts/bench_laws.py --compile-only``), later ones load the machine
 code (``scripts/bench_startup.py``).  Only the :data:`KEEP_KEYS` most
@@ -189,6 +191,14 @@ def _file_digest(path: str) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def source_digest(py_file: str) -> str:
+    """The digest that keys the kernels of ``py_file``: a law module's own and its imported law modules', else the file's."""
+    path = Path(py_file).resolve()
+    if path.parent == PACKAGE_DIR / LAW_FOLDER and path.name not in LAW_SHARED:
+        return law_module_digest(path)
+    return _file_digest(py_file)
+
+
 class _KeyedLocator(caching._CacheLocator):
     """Locates a function's cache in ``cache_dir()/<its folder relative to the package>``."""
 
@@ -199,6 +209,8 @@ class _KeyedLocator(caching._CacheLocator):
         # preset) compiles other code under the same file and line: its name keeps the two apart
         module = py_func.__module__.rpartition(".")[2]
         self._variant = "" if module == Path(py_file).stem else "-" + module
+        # a loop build for one law (core/loop_plain.plain_loop) holds that law's code: its sources key it too
+        self._law_sources = tuple(py_func.__globals__.get("LAW_SOURCES", ()))
         here = Path(py_file).resolve().parent
         try:
             sub = here.relative_to(PACKAGE_DIR).as_posix() or "."
@@ -210,10 +222,7 @@ class _KeyedLocator(caching._CacheLocator):
         return self._cache_path
 
     def get_source_stamp(self):
-        path = Path(self._py_file).resolve()
-        if path.parent == PACKAGE_DIR / LAW_FOLDER and path.name not in LAW_SHARED:
-            return cache_key(), law_module_digest(path)  # a law: its own source and the law modules it imports
-        return cache_key(), _file_digest(self._py_file)
+        return (cache_key(), source_digest(self._py_file), *(source_digest(p) for p in self._law_sources))
 
     def get_disambiguator(self):
         return f"{self._lineno}{self._variant}"
@@ -377,7 +386,7 @@ def on_first_compile(callback) -> None:
         _FIRST_COMPILE.append(callback)
 
 
-# the loop takes a law's kernels as first-class functions (entryguide.core.laws.base.Kernels);
+# the full loop takes a law's kernels as first-class functions (entryguide.core.laws.base.Kernels);
 # numba flags them as experimental
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 

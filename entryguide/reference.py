@@ -100,18 +100,18 @@ def _fly_linear(setup: Setup, bank_high_deg: float, bank_low_deg: float, dt: flo
     out = np.zeros(ly.N_OUT)
     n_max = int(setup.targets.time_limit_s / dt) + 4 if record else 0
     traj = np.zeros((n_max, ly.N_RECORD))
-    n = (loop or loop_for(prm[None, :])).fly(initial_state(setup), prm, get_law(linear_bank.LAW.name).kernels,
-                                             _DUMMY_REF, _NO_TABLE, dt, 1 if record else 0, traj, out)
+    build, law_arg = loop or loop_for(prm[None, :], linear_bank.LAW)
+    n = build.fly(initial_state(setup), prm, law_arg, _DUMMY_REF, _NO_TABLE, dt, 1 if record else 0, traj, out)
     return prm, out, traj[:n]
 
 
 def design_loop(setup: Setup):
-    """The loop build (core/loop_plain.loop_for) that ``setup``'s own runs fly: the design's flights fly it.
+    """(loop build, law argument) of core/loop_plain.loop_for that fly the design of ``setup``.
 
-    A design flies no feature of the loop, so either build flies it alike (bit for bit); flying the
-    one the set-up needs anyway spares a cold start the other's compile.
+    A design flies no feature of the loop, so either build flies it alike (bit for bit); with a feature
+    on, the full loop, which the set-up's runs need anyway, spares a cold start the linear-bank build's compile.
     """
-    return loop_for(_linear_prm(setup, 0.0, 0.0, 1.0)[None, :])
+    return loop_for(_linear_prm(setup, 0.0, 0.0, 1.0)[None, :], linear_bank.LAW)
 
 
 def terminal_errors_km(setup: Setup, out: np.ndarray) -> tuple[float, float]:
@@ -198,7 +198,7 @@ def _build_reference_cached(setup: Setup, loop=None) -> Reference:
 def design(setup: Setup, loop=None) -> Reference:
     """Design the bank profile and tabulate the reference on a grid of half the RK4 step (the store unread).
 
-    ``loop``: the loop build that flies the design (:func:`design_loop`; default: the plain one).
+    ``loop``: (loop build, law argument) that fly the design (:func:`design_loop`; default: picked per flight).
     """
     ref_dt = 0.5 * setup.numerics.step_s
     hi, lo, _, _ = design_bank_profile(setup, ref_dt, loop)

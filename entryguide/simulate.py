@@ -281,9 +281,9 @@ def fly_entry(setup: Setup, law: str, factors: Factors = Factors(), bank_deg: fl
     every = record_every(setup, record_step_s) if record_step_s else 0
     traj = np.zeros((record_capacity(setup, every) if every else 0, ly.N_RECORD))
     out = np.zeros(ly.N_OUT)
-    aside.join(law)
-    n = loop_for(prm[None, :]).fly(initial_state(setup), prm, spec.kernels, ref_table, law_table(setup, law, ref),
-                                   setup.numerics.step_s, every, traj, out)
+    build, law_arg = loop_for(prm[None, :], spec.law, on_pick=lambda plain: aside.join(law, plain))
+    n = build.fly(initial_state(setup), prm, law_arg, ref_table, law_table(setup, law, ref), setup.numerics.step_s,
+                  every, traj, out)
     terminal = {k: (v[0].item() if hasattr(v[0], "item") else v[0])
                 for k, v in terminal_table(setup, out, law).items()}
     terminal["reversal_times_s"] = [float(x) for x in out[ly.O_REVERSAL_T0:ly.O_REVERSAL_T0 + ly.MAX_REVERSALS]
@@ -317,9 +317,9 @@ def fly_many(setup: Setup, law: str, draws, reference: Reference, record_step_s:
     traj = np.zeros((n, record_capacity(setup, every) if every else 0, ly.N_RECORD))
     n_rec = np.zeros(n, dtype=np.int64)
     out = np.zeros((n, ly.N_OUT))
-    aside.join(law)
-    loop_for(batch).fly_batch(initial_state(setup), batch, law_registry.get(law).kernels, reference.table,
-              law_table(setup, law, reference), setup.numerics.step_s, every, traj, n_rec, out)
+    build, law_arg = loop_for(batch, law_registry.get(law).law, on_pick=lambda plain: aside.join(law, plain))
+    build.fly_batch(initial_state(setup), batch, law_arg, reference.table, law_table(setup, law, reference),
+                    setup.numerics.step_s, every, traj, n_rec, out)
     return out, traj, n_rec
 
 
@@ -331,9 +331,9 @@ def campaign_setup(setup: Setup, observer_gain_eps: float) -> Setup:
 def compile_kernels(setup: Setup | None = None, laws=None) -> None:
     """Compile (or load from the cache) the loop and the kernels of ``laws`` (default: the default laws).
 
-    One loop serves every law (a law's kernels are first-class functions to it): one flight of
-    ``fly`` and one of ``fly_batch`` per law bring in the loop, that law's kernels and the
-    reference designer's (linear-bank); no other law compiles.
+    One flight of ``fly`` and one of ``fly_batch`` per law bring in the loop build that ``setup``
+    flies it with (the law's plain build, or the full loop and the law's kernels) and the reference
+    designer's (linear-bank); no other law compiles.
     """
     setup = setup or Setup()
     reference = build_reference(setup)

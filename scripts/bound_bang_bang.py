@@ -40,9 +40,9 @@ def bang_bang_downrange_km(setup, run_rows: np.ndarray, switch_ms: np.ndarray, r
     batch[:, lb.P_V_HIGH] = switch_ms + 0.5 * ramp_ms
     batch[:, lb.P_V_LOW] = switch_ms - 0.5 * ramp_ms
     out = np.zeros((len(switch_ms), ly.N_OUT))
-    loop_for(batch).fly_batch(initial_state(setup), batch, law.kernels, np.zeros((2, ly.N_REF)), NO_TABLE,
-                              setup.numerics.step_s, 0, np.zeros((len(switch_ms), 0, ly.N_RECORD)),
-                              np.zeros(len(switch_ms), dtype=np.int64), out)
+    build, law_arg = loop_for(batch, law.law)
+    build.fly_batch(initial_state(setup), batch, law_arg, np.zeros((2, ly.N_REF)), NO_TABLE, setup.numerics.step_s,
+                    0, np.zeros((len(switch_ms), 0, ly.N_RECORD)), np.zeros(len(switch_ms), dtype=np.int64), out)
     s_km = out[:, ly.O_Y0 + ly.Y_S] / 1e3
     return np.where(out[:, ly.O_STATUS] == ly.STATUS_OK, s_km, np.nan)
 

@@ -21,12 +21,18 @@ def _env(cache: Path) -> dict:
 
 
 def test_on_a_cold_cache_the_kernels_compile_in_the_helper_and_this_process_loads_them(tmp_path):
+    """The helper compiles the law's plain build, the bounds, then the law's own kernels (for the full loop);
+    once everything expected is joined it is stopped, and what it finished this process loads."""
     code = ("from entryguide import aside, laws\nfrom entryguide._jit import is_cached\n"
+            "from entryguide.core.laws.base import kernel_functions\nfrom entryguide.core.loop_plain import plain_loop\n"
             "aside.expect(['open-loop'], bounds=True)\nassert not aside._pending  # nothing before a compile\n"
             + FIRST_COMPILE +
-            "helper = aside._pending['open-loop']\n"
-            "aside.join('open-loop')\naside.join(aside.BOUNDS)\n"
-            "print(helper.returncode, is_cached(laws.get('open-loop').law.command))\n"
+            "helper = aside._pending['open-loop']\nprogress = aside._progress[helper.pid]\n"
+            "import time\nwhile aside.item('open-loop', aside.KERNELS) not in progress.finished:  # let it finish all\n"
+            "    time.sleep(0.1)\n"
+            "aside.join('open-loop', plain=False)\naside.join(aside.BOUNDS)\n"
+            "build = plain_loop(kernel_functions(laws.get('open-loop').law))\n"
+            "print(helper.poll() is not None, is_cached(build.fly_batch), is_cached(laws.get('open-loop').law.command))\n"
             "laws.get('open-loop').kernels\n"
             # the bound flights as a campaign flies them: the helper's signature is theirs (nothing compiles again)
             "import numpy as np\nfrom entryguide.bounds import fly_physical_extremes, physical_setup\n"
@@ -36,7 +42,8 @@ def test_on_a_cold_cache_the_kernels_compile_in_the_helper_and_this_process_load
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(tmp_path / "cache"),
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.split() == ["0", "True", "1", "0"]  # the helper finished; the law and bounds loaded from it
+    # the helper was stopped; the law's build, its kernels and the bounds loaded from its work
+    assert r.stdout.split() == ["True", "True", "True", "1", "0"]
     assert r.stderr.count("compiling") == 1  # the notice, of gravity's compile; none of the law's compiled here
 
 

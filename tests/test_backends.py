@@ -98,7 +98,11 @@ def test_existing_cluster_flies_the_realistic_campaign_as_local_processes(tmp_pa
 def _kernel_stats():
     """On a worker: where its batch kernel came from (flying one run first if it has flown none)."""
     from entryguide._jit import cache_dir
-    from entryguide.core.loop_plain import fly_batch  # the build the paper's runs fly
+    from entryguide.core.laws.base import kernel_functions
+    from entryguide.core.loop_plain import plain_loop
+    from entryguide.laws import get
+
+    fly_batch = plain_loop(kernel_functions(get("hgogl").law)).fly_batch  # the build the paper's hgogl runs fly
 
     if not fly_batch.stats.cache_hits and not fly_batch.stats.cache_misses:
         import numpy as np

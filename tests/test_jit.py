@@ -1,5 +1,6 @@
 """The compiled-kernel cache: outside the package, keyed by every kernel source (each law module on its own),
 never stale."""
+import hashlib
 import json
 import os
 import re
@@ -8,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numba
 import pytest
 
 from entryguide._jit import PACKAGE_DIR, cache_key, kernel_sources, law_module_digest, law_modules
@@ -91,19 +93,22 @@ def test_a_law_module_is_keyed_on_its_own_source_and_the_law_modules_it_imports(
 
 
 def test_only_the_flown_law_and_the_reference_designer_compile(tmp_path):
-    """A fresh process that flies nussbaum loads (or compiles) that law's kernels and the reference
-    designer's, one loop (the plain one), and no other law's kernels."""
-    code = ("import json\nfrom entryguide.simulate import fly_entry\nfrom entryguide.model import Setup\n"
-            "from entryguide.core import loop, loop_plain\nfrom entryguide.core.laws import LAWS\n"
+    """A fresh process that flies nussbaum loads (or compiles) that law's plain loop build and the reference
+    designer's (linear-bank), not the full loop, and no law's kernels on their own (the builds inline them)."""
+    code = ("import json, sys\nfrom entryguide.simulate import fly_entry\nfrom entryguide.model import Setup\n"
+            "from entryguide.core import loop\nfrom entryguide.core.laws import LAWS\n"
             "fly_entry(Setup(), 'nussbaum')\n"
-            "print(json.dumps([len(loop_plain.fly.signatures), len(loop.fly.signatures),\n"
-            "                  sorted(l.name for l in LAWS if l.command.signatures)]))\n")
+            "builds = {n.rpartition('loop_plain_')[2]: len(m.fly.signatures) for n, m in list(sys.modules.items())\n"
+            "          if 'loop_plain_' in n}\n"
+            "print(json.dumps([builds, len(loop.fly.signatures), sorted(l.name for l in LAWS if l.command.signatures)]))\n")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
     r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    n_plain, n_full, compiled = json.loads(r.stdout)
-    assert (n_plain, n_full) == (1, 0) and "nussbaum" in compiled  # the paper flies no feature: the plain loop
-    assert set(compiled) <= {"nussbaum", "linear-bank"}  # linear-bank only if the reference was designed here
+    builds, n_full, compiled = json.loads(r.stdout)
+    flown = {name.rsplit("_", 1)[0]: n for name, n in builds.items()}  # law module -> fly's signatures
+    assert flown.get("nussbaum") == 1 and n_full == 0  # the paper flies no feature: nussbaum's plain build
+    assert set(flown) <= {"nussbaum", "linear_bank"}  # linear-bank only if the reference was designed here
+    assert compiled == []  # no law's kernels compiled on their own
 
 
 def test_cache_is_written_outside_the_package_under_its_key(tmp_path):
@@ -206,3 +211,28 @@ def test_no_shared_kernel_file_imports_a_law_module():
                 parts = name.split(".")
                 if parts[:3] == ["entryguide", "core", "laws"] and len(parts) > 3:
                     assert parts[3] not in laws, f"{path.relative_to(PACKAGE_DIR)} imports the law module {name}"
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="a plain-Python kernel has no cache")
+def test_a_laws_plain_build_is_keyed_on_the_loop_and_on_that_laws_source():
+    """core/loop_plain: a law's build holds the law's code (inlined), so its cache entries carry the law's
+    digest beside the loop's; the full loop's carry none, and two laws' builds are kept apart by name."""
+    from entryguide import _jit
+    from entryguide.core import loop
+    from entryguide.core.laws import hgogl, nussbaum
+    from entryguide.core.laws.base import kernel_functions
+    from entryguide.core.loop_plain import plain_loop
+
+    def stamp(dispatcher):
+        locator = _jit._KeyedLocator(dispatcher.py_func, dispatcher.py_func.__code__.co_filename)
+        return locator.get_source_stamp(), locator.get_disambiguator()
+
+    full, full_name = stamp(loop.fly)
+    n, n_name = stamp(plain_loop(kernel_functions(nussbaum.LAW)).fly)
+    h, h_name = stamp(plain_loop(kernel_functions(hgogl.LAW)).fly)
+    assert full == (cache_key(), hashlib.sha256(Path(loop.__file__).read_bytes()).hexdigest())
+    assert n[:2] == h[:2] == full  # the shared key and loop.py's source
+    assert law_module_digest(Path(nussbaum.__file__).resolve()) in n[2:]
+    assert law_module_digest(Path(hgogl.__file__).resolve()) in h[2:]
+    assert law_module_digest(Path(nussbaum.__file__).resolve()) not in h
+    assert len({full_name, n_name, h_name}) == 3

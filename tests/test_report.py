@@ -220,9 +220,9 @@ def test_report_rebuild_is_deterministic_and_flies_nothing(report_dir, monkeypat
     def no_flying(*args, **kwargs):
         raise AssertionError("report must not fly")
 
-    for build in (loop, loop_plain):  # the loop's two builds: every flight is one of their entry points
-        for name in ("fly", "fly_batch"):
-            monkeypatch.setattr(build, name, no_flying)
+    for name in ("fly", "fly_batch"):  # the full loop's entry points
+        monkeypatch.setattr(loop, name, no_flying)
+    monkeypatch.setattr(loop_plain, "plain_loop", no_flying)  # every law's plain build is made there
     ref._build_reference_cached.cache_clear()
     before = {p.name: p.read_bytes() for p in report_dir.glob("fig*.png")}
     md_before = (report_dir / "report.md").read_text()

@@ -370,8 +370,8 @@ def test_report_rebuild_keeps_the_section_and_flies_nothing(tuned_dir, monkeypat
     def no_flying(*args, **kwargs):
         raise AssertionError("report must not fly")
 
-    for build in (loop, loop_plain):  # the loop's two builds: every batch flight is their fly_batch
-        monkeypatch.setattr(build, "fly_batch", no_flying)
+    monkeypatch.setattr(loop, "fly_batch", no_flying)  # the full loop's batch flights
+    monkeypatch.setattr(loop_plain, "plain_loop", no_flying)  # every law's plain build is made there
     before = (tuned_dir / "report.md").read_text().split("## Equal tuning")[1].split("\n## ")[0]
     r = runner.invoke(app, ["report", str(tuned_dir)])
     assert r.exit_code == 0, r.output

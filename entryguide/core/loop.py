@@ -4,7 +4,8 @@
 ``fly_batch`` flies many parameter vectors in one call (one task of a campaign).
 The law is the argument ``law``: its kernels as first-class functions
 (:class:`entryguide.core.laws.base.Kernels`), called through their addresses; nothing here
-names a law, and the loop compiles once for all of them.
+names a law, and the loop compiles once for all of them (a plain build,
+:mod:`entryguide.core.loop_plain`, has its law's calls preset instead and ignores ``law``).
 
 Two ways to run the law:
 
@@ -27,9 +28,10 @@ switching functions are placed on the step's cubic Hermite dense output instead.
 
 Four of these are features a run may not fly: the sampled guidance, the bank actuator,
 the lateral logic and the density profile.  This module compiles the loop with all of
-them (each decided per run from ``prm``); :mod:`entryguide.core.loop_plain` compiles this
-same source with the switch :data:`FEATURES` off, so that numba drops their code, for the
-runs that fly none (:func:`features_flown`; the paper's set-up is one).
+them (each decided per run from ``prm``), once for every law; :mod:`entryguide.core.loop_plain`
+compiles this same source once per law, with the switch :data:`FEATURES` off (numba drops the
+features' code) and the law's kernels inlined, for the runs that fly none
+(:func:`features_flown`; the paper's set-up is one).
 """
 import math
 
@@ -60,6 +62,10 @@ TIME_TOL = 1e-9  # s: a time event closer than this to the step end is taken at 
 # compile-time switch: the code of the four features is compiled (True, here) or dropped (False:
 # entryguide.core.loop_plain, which executes this source with it preset); numba prunes a branch on it
 FEATURES = globals().get("FEATURES", True)
+# a build for one law (core/loop_plain.plain_loop) presets its law's calls, its kernels inlined; here the
+# law is the argument ``law``, called through its kernels' addresses
+if "LAW_CALLS" in globals():
+    law_activate, law_command, law_cycle, law_derivatives, law_project = LAW_CALLS  # noqa: F821
 
 
 @njit(internal=True)

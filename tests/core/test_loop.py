@@ -351,15 +351,22 @@ def test_a_profiled_run_places_the_switching_functions_on_the_dense_output(monke
     from entryguide.dispersions import DispersionModel
     from entryguide.model import AtmospherePerturbation
 
+    from entryguide.core.laws.base import kernel_functions
+    from entryguide.laws import get
+
     calls = []
-    located = loop.locate_event
 
-    def watch(event, *args):
-        calls.append((event, args[8]))  # (event, dense)
-        return located(event, *args)
+    def watch(build):
+        located = build.locate_event
 
-    monkeypatch.setattr(loop, "locate_event", watch)
-    monkeypatch.setattr(loop_plain, "locate_event", watch)  # the run without a profile flies the plain loop
+        def watched(event, *args):
+            calls.append((event, args[8]))  # (event, dense)
+            return located(event, *args)
+
+        monkeypatch.setattr(build, "locate_event", watched)
+
+    watch(loop)
+    watch(loop_plain.plain_loop(kernel_functions(get("hgogl").law)))  # the run without a profile flies it
     draws = pd.DataFrame([{"mass_factor": 1.03, "density_factor": 0.85, "cl_factor": 0.8, "cd_factor": 1.2,
                            "atmosphere_seed": np.uint64(12345)}])
     model = DispersionModel(AtmospherePerturbation("gauss-markov", sigma_pct=5.0))

@@ -1,4 +1,5 @@
-"""The plain loop (core/loop_plain.py): the full loop's source with its features cut, bit for bit the same flights."""
+"""The plain loop builds (core/loop_plain.py): the full loop's source, one build per law with its kernels inlined
+and the features cut, bit for bit the same flights."""
 from pathlib import Path
 
 import numpy as np
@@ -8,6 +9,7 @@ from entryguide.campaign import campaign_inputs, plan_with
 from entryguide.core import layout as ly
 from entryguide.core import loop as loop_full
 from entryguide.core import loop_plain
+from entryguide.core.laws.base import kernel_functions
 from entryguide.dispersions import run_parameters
 from entryguide.laws import get as get_law
 from entryguide.model import Config, Factors, initial_state, parameter_vector
@@ -38,13 +40,19 @@ def _batch(campaign, law):
     return batch
 
 
+def _plain(law):
+    return loop_plain.plain_loop(kernel_functions(get_law(law).law))
+
+
 def _fly(module, campaign, law, batch, record=True):
+    """Fly ``batch`` with ``module``: the full loop (``loop_full``) or the law's plain build (``_plain(law)``)."""
     setup, reference, _, _ = campaign
     every = record_every(setup, 1.0) if record else 0
     traj = np.zeros((batch.shape[0], record_capacity(setup, every) if every else 0, ly.N_RECORD))
     n_rec = np.zeros(batch.shape[0], dtype=np.int64)
     out = np.zeros((batch.shape[0], ly.N_OUT))
-    module.fly_batch(initial_state(setup), batch, get_law(law).kernels, reference.table,
+    law_arg = get_law(law).kernels if module is loop_full else loop_plain.NO_LAW
+    module.fly_batch(initial_state(setup), batch, law_arg, reference.table,
                      law_table(setup, law, reference), setup.numerics.step_s, every, traj, n_rec, out)
     return out, traj, n_rec
 
@@ -54,7 +62,7 @@ def test_the_plain_loop_flies_the_paper_runs_bit_for_bit_as_the_full_loop(campai
     batch = _batch(campaign, law)
     assert not loop_full.features_flown(batch)
     full = _fly(loop_full, campaign, law, batch)
-    plain = _fly(loop_plain, campaign, law, batch)
+    plain = _fly(_plain(law), campaign, law, batch)
     assert (full[0][:, ly.O_STATUS] == ly.STATUS_OK).all()
     np.testing.assert_array_equal(plain[2], full[2])
     np.testing.assert_array_equal(plain[0], full[0])  # NaN where NaN, every other figure to the last bit
@@ -71,9 +79,22 @@ def _with(batch, slot, value):
                                          (ly.P_LATERAL, 1.0), (ly.P_ATM_N, 2.0)])
 def test_a_batch_with_one_featured_run_goes_to_the_full_loop(campaign, slot, value):
     batch = _batch(campaign, "nussbaum")
-    assert loop_plain.loop_for(batch) is loop_plain
-    assert loop_plain.loop_for(_with(batch, slot, value)) is loop_full
-    assert loop_plain.loop_for(_with(batch, slot, 0.0 if slot != ly.P_ATM_N else 1.0)) is loop_plain
+    law = get_law("nussbaum").law
+    assert loop_plain.loop_for(batch, law) == (_plain("nussbaum"), loop_plain.NO_LAW)
+    build, law_arg = loop_plain.loop_for(_with(batch, slot, value), law)
+    assert build is loop_full and law_arg == get_law("nussbaum").kernels  # the compiled kernels, called by address
+    assert loop_plain.loop_for(_with(batch, slot, 0.0 if slot != ly.P_ATM_N else 1.0), law)[0] is _plain("nussbaum")
+
+
+def test_each_law_has_a_build_of_its_own_named_and_keyed_for_it():
+    """Two laws, two modules (made once each), each holding its own law's calls; the cache keys a build's
+    kernels on its law's source as well (editing one law recompiles that law's build alone: tests/test_jit.py)."""
+    nussbaum, hgogl = _plain("nussbaum"), _plain("hgogl")
+    assert nussbaum is _plain("nussbaum") and nussbaum is not hgogl
+    assert nussbaum.__name__ != hgogl.__name__ and "loop_plain_nussbaum_" in nussbaum.__name__
+    assert nussbaum.FEATURES is False and loop_full.FEATURES is True
+    assert [Path(p).name for p in nussbaum.LAW_SOURCES] == ["base.py", "nussbaum.py"]  # its kernels' files
+    assert nussbaum.law_command is not loop_full.law_command  # the law's own call, not the call by address
 
 
 def test_the_switch_cuts_the_code_a_feature_needs(campaign):
@@ -88,7 +109,7 @@ def test_the_switch_cuts_the_code_a_feature_needs(campaign):
     prm[0, ly.P_ACT_RATE_MAX] = np.radians(20.0)
     prm[0, ly.P_ACT_ACCEL_MAX] = np.radians(10.0)
     full = _fly(loop_full, campaign, "nussbaum", prm, record=False)[0][0]
-    plain = _fly(loop_plain, campaign, "nussbaum", prm, record=False)[0][0]
+    plain = _fly(_plain("nussbaum"), campaign, "nussbaum", prm, record=False)[0][0]
     assert np.isfinite(full[ly.O_MAX_ABS_BANK_RATE]) and 0.0 < full[ly.O_MAX_ABS_BANK_RATE] <= np.radians(20.0) + 1e-9
     assert np.isnan(plain[ly.O_MAX_ABS_BANK_RATE])
 
@@ -98,9 +119,9 @@ def test_a_reference_is_designed_alike_by_either_build_and_by_the_one_its_set_up
     from entryguide.config import load_config
 
     bare = rf.reference_setup(Config().setup)
-    plain, full = rf.design(bare), rf.design(bare, loop_full)
+    plain, full = rf.design(bare), rf.design(bare, (loop_full, get_law("linear-bank").kernels))
     np.testing.assert_array_equal(plain.table, full.table)
     assert (plain.bank_high_deg, plain.bank_low_deg) == (full.bank_high_deg, full.bank_low_deg)
-    assert rf.design_loop(Config().setup) is loop_plain  # the paper flies no feature
+    assert rf.design_loop(Config().setup)[0] is _plain("linear-bank")  # the paper flies no feature
     flight = load_config(Path(__file__).parents[2] / "configs" / "flight.toml").setup
-    assert rf.design_loop(flight) is loop_full  # a flight-like set-up's runs fly the full build: so does its design
+    assert rf.design_loop(flight)[0] is loop_full  # a flight-like set-up's runs fly the full build: so does its design

@@ -34,10 +34,12 @@ Slots are derived from the lists, never numbered by hand: ``P_K1 = parameter_slo
 :func:`state_slot` (``Y_LAW0 + i``) and :func:`diagnostic_slot` (``A_LAW0 + i``); registration
 checks that every block fits.
 
-How the loop reaches a law: :func:`kernels` gives its five kernels as a :class:`Kernels` tuple,
-which numba types as first-class functions of the signatures below (:data:`KERNELS_TYPE`), so
-the loop is compiled once for every law and calls the flown law's machine code through its
-address; each law's kernels compile on their own, the first time the law flies.
+How the loop reaches a law, in its two kinds of build (``core/loop_plain.py``): the full loop takes
+the law's five kernels as a :class:`Kernels` tuple (:func:`kernels`), which numba types as
+first-class functions of the signatures below (:data:`KERNELS_TYPE`), so it is compiled once for
+every law and calls the flown law's machine code through its address (each law's kernels compile
+on their own, the first time the full loop flies it); a law's plain build calls
+:func:`direct_calls` of :func:`kernel_functions` instead, its kernels inlined.
 """
 from __future__ import annotations
 
@@ -279,6 +281,11 @@ def _compiled(function, signature):
     return function
 
 
+def kernel_functions(law: Law) -> tuple:
+    """The five kernels of ``law`` (defaults filled in), as written: not compiled (a plain build inlines them)."""
+    return tuple(getattr(law, field) or default for field, default in zip(KERNEL_FIELDS, KERNEL_DEFAULTS))
+
+
 def kernels(law: Law) -> Kernels:
     """The five kernels of ``law`` (defaults filled in), compiled for the contract's signatures.
 
@@ -287,8 +294,7 @@ def kernels(law: Law) -> Kernels:
     :class:`LawSpecError` naming the law, the kernel and the signature.
     """
     compiled = []
-    for field, default, signature in zip(KERNEL_FIELDS, KERNEL_DEFAULTS, SIGNATURES):
-        function = getattr(law, field) or default
+    for field, function, signature in zip(KERNEL_FIELDS, kernel_functions(law), SIGNATURES):
         try:
             compiled.append(_compiled(function, signature))
         except (numba.core.errors.NumbaError, TypeError) as exc:  # typing fails, or the arity does not fit
@@ -298,7 +304,7 @@ def kernels(law: Law) -> Kernels:
     return Kernels(compiled)
 
 
-# The loop's calls of the flown law (inlined into the loop: each is one call through the law's address).
+# The full loop's calls of the flown law (inlined into the loop: each is one call through the law's address).
 
 @njit(inline="always")
 def law_command(law, t, y, meas, prm, tab, aux):
@@ -328,3 +334,36 @@ def law_cycle(law, t, y, meas, prm, tab, aux):
 def law_project(law, y, prm):
     """Keep the law's states inside their bounds; True if they changed."""
     return law[4](y, prm)
+
+
+def direct_calls(law_kernels):
+    """The five calls above for one law, its kernels called directly: for a loop build of that law alone.
+
+    Returns (activate, command, cycle, derivatives, project), each taking the same arguments as
+    :func:`law_activate`, ... and ignoring ``law``: each kernel's source is inlined into the loop's
+    (numba IR), not called through its address (``docs/benchmarks.md``: 16 % of a paper run).
+    """
+    command_, derivatives_, activate_, cycle_, project_ = (njit(inline="always")(getattr(k, "py_func", k))
+                                                          for k in law_kernels)
+
+    @njit(inline="always")
+    def activate(law, t, y, meas, prm, tab, aux):
+        activate_(t, y, meas, prm, tab, aux)
+
+    @njit(inline="always")
+    def command(law, t, y, meas, prm, tab, aux):
+        return command_(t, y, meas, prm, tab, aux)
+
+    @njit(inline="always")
+    def cycle(law, t, y, meas, prm, tab, aux):
+        return cycle_(t, y, meas, prm, tab, aux)
+
+    @njit(inline="always")
+    def derivatives(law, t, y, meas, prm, tab, dy, aux):
+        derivatives_(t, y, meas, prm, tab, dy, aux)
+
+    @njit(inline="always")
+    def project(law, y, prm):
+        return project_(y, prm)
+
+    return activate, command, cycle, derivatives, project
