@@ -337,7 +337,7 @@ def is_cached(dispatcher) -> bool:
 # compile that its cache could not serve ("numba:compile", never for a cache hit): the first
 # one of an entryguide kernel prints one line on stderr, once per process.
 
-COMPILE_NOTICE = ("entryguide: compiling kernels once (the loop about 15-25 s, each further law a few seconds); "
+COMPILE_NOTICE = ("entryguide: compiling kernels once (about 15-25 s, each further law about 10 s); "
                   "the machine code is cached in {folder}")
 COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about 20 s; no writable cache folder, so this "
                            "happens on every run)")

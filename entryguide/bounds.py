@@ -210,7 +210,7 @@ def bounds_table(runs: np.ndarray, columns: dict[str, np.ndarray]):
 
 def join_bounds(part, bounds):
     """A law's part (arrow table) with the bounds of its draws, the excess over the bound and the
-    residual over the floor.  ``bounds``: the bounds part of the same chunk (the same runs, in order)."""
+    residual over the floor.  ``bounds``: the rows of the law's runs from a bounds part (the same runs, in order)."""
     import pyarrow.compute as pc
 
     if not np.array_equal(part.column("run").to_numpy(), bounds.column("run").to_numpy()):

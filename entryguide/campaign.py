@@ -24,9 +24,11 @@ the plan's or one of those, and the chunks keep the earlier plans' boundaries.
 """
 from __future__ import annotations
 
+import bisect
 import errno
 import hashlib
 import json
+import math
 import os
 import platform
 import time
@@ -91,6 +93,11 @@ def campaign_inputs(config: Config) -> tuple[Setup, Reference, pd.DataFrame, Run
 
 # ------------------------------------------------------------------- plan -----
 
+#: chunks per bounds part: a draw's two bound flights cost about a tenth of a law's flight, and a part of
+#: chunk_size draws took the campaign process longer to write than the workers to fly (docs/benchmarks.md)
+BOUND_CHUNKS = 8
+
+
 @dataclass(frozen=True)
 class Plan:
     """What a campaign flies: the resolved configuration, laws, runs and output choices."""
@@ -108,11 +115,28 @@ class Plan:
     def runs(self) -> int:
         return self.config.montecarlo.runs
 
-    def chunks(self) -> list[tuple[int, int]]:
-        """Runs [a, b) of each chunk: ``chunk_size`` runs, cut also where an earlier plan ended."""
-        size = self.config.montecarlo.chunk_size
+    def chunks(self, size: int | None = None) -> list[tuple[int, int]]:
+        """Runs [a, b) of each chunk: ``size`` runs (default ``chunk_size``), cut also where an earlier plan ended."""
+        size = size or self.config.montecarlo.chunk_size
         ends = sorted({0, self.runs, *(runs for runs, _ in self.earlier if runs < self.runs)})
         return [(a, min(a + size, hi)) for lo, hi in zip(ends, ends[1:]) for a in range(lo, hi, size)]
+
+    def bound_chunks(self) -> list[tuple[int, int]]:
+        """Runs [a, b) of each bounds part: BOUND_CHUNKS chunks' runs, cut where the chunks are (each chunk lies
+        in one of them)."""
+        return self.chunks(BOUND_CHUNKS * self.config.montecarlo.chunk_size)
+
+    def bound_chunk_of(self, start: int, stop: int) -> tuple[int, int]:
+        """The bounds part's runs [a, b) that hold the chunk [start, stop)."""
+        chunks = self._bound_chunk_list
+        a, b = chunks[bisect.bisect_right(chunks, (start, math.inf)) - 1]
+        if not (a <= start and stop <= b):
+            raise ValueError(f"no bounds part holds runs {start}-{stop - 1}")
+        return a, b
+
+    @cached_property
+    def _bound_chunk_list(self) -> list[tuple[int, int]]:
+        return self.bound_chunks()
 
     @property
     def fingerprints(self) -> frozenset[str]:
@@ -458,7 +482,8 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
                 return True
         return False
 
-    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.chunks() if config.montecarlo.bounds and not done(bd.BOUNDS_PART, a, b)]
+    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.bound_chunks()
+            if config.montecarlo.bounds and not done(bd.BOUNDS_PART, a, b)]
     todo += [(law, start, stop) for law in plan.laws for start, stop in plan.chunks() if not done(law, start, stop)]
     # the bar counts the law runs and the draws' bound flights (a draw's two open-loop flights count as one run):
     # the bounds fly first, and a bar that stood still through them misjudged the time left
@@ -542,6 +567,7 @@ def _assemble(plan: Plan, folder: Path, setup: Setup, reference: Reference, wher
     import pyarrow as pa
 
     hint = resume_hint(folder)
+    bounds_read: dict[tuple[int, int], object] = {}  # the bounds part last read (a law's chunks go in order)
 
     def part(law: str, start: int, stop: int):
         """The law's part of runs [start, stop) with its draws' bounds (checked: those runs, that law)."""
@@ -552,12 +578,15 @@ def _assemble(plan: Plan, folder: Path, setup: Setup, reference: Reference, wher
             raise CampaignError(f"{path} does not hold runs {start}-{stop - 1} of {law}; {hint}")
         if not plan.config.montecarlo.bounds:
             return table
-        bounds = read_campaign_file(part_path(folder, bd.BOUNDS_PART, start, stop), hint, arrow=True)
+        a, b = plan.bound_chunk_of(start, stop)
+        bounds_path = part_path(folder, bd.BOUNDS_PART, a, b)
+        if (a, b) not in bounds_read:
+            bounds_read.clear()
+            bounds_read[a, b] = read_campaign_file(bounds_path, hint, arrow=True)
         try:
-            return bd.join_bounds(table, bounds)
+            return bd.join_bounds(table, bounds_read[a, b].slice(start - a, stop - start))
         except (KeyError, ValueError, pa.ArrowException):
-            raise CampaignError(f"{part_path(folder, bd.BOUNDS_PART, start, stop)} does not hold the bounds of "
-                                f"runs {start}-{stop - 1}; {hint}") from None
+            raise CampaignError(f"{bounds_path} does not hold the bounds of runs {start}-{stop - 1}; {hint}") from None
 
     first = [part(law, *plan.chunks()[0]) for law in plan.laws]  # a law's parts share its columns
     try:

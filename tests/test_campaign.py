@@ -256,6 +256,27 @@ def test_saved_trajectories_are_a_partitioned_dataset(tmp_path):
     assert set(dataset.to_table(columns=["law"]).column("law").to_pylist()) == {"nussbaum", "hgogl"}
 
 
+def test_a_bounds_part_holds_several_chunks_and_each_run_gets_its_own_draws_bounds(tmp_path):
+    """Bounds parts span BOUND_CHUNKS chunks (8 here: 24 runs of chunks of 3), cut where the chunks are; every
+    run of runs.parquet carries the bounds of its own draw, flown again here on that draw alone."""
+    from entryguide.bounds import fly_bounds
+    from entryguide.campaign import BOUND_CHUNKS, campaign_inputs
+
+    config = small_config(runs=30, chunk=3, laws=["hgogl"])
+    plan = plan_with(config)
+    assert BOUND_CHUNKS == 8 and plan.bound_chunks() == [(0, 24), (24, 30)]
+    assert plan.bound_chunk_of(21, 24) == (0, 24) and plan.bound_chunk_of(24, 27) == (24, 30)
+    result = run_campaign(plan, tmp_path / "c", workers=2, progress=False)
+    assert sorted(p.name for p in (tmp_path / "c" / "parts" / "_bounds").glob("*.parquet")) == [
+        "runs-0000000-0000024.parquet", "runs-0000024-0000030.parquet"]
+    runs = result.runs.set_index("run").sort_index()
+    setup, reference, _, inputs = campaign_inputs(config)
+    for run in (0, 20, 23, 24, 29):  # either side of the parts' seam, the first and the last run
+        alone = fly_bounds(setup, reference, inputs[run:run + 1])
+        assert runs.loc[run, "downrange_lift_up_km"] == alone["downrange_lift_up_km"][0]
+        assert runs.loc[run, "altitude_floor_km"] == alone["altitude_floor_km"][0]
+
+
 def test_a_campaign_without_bounds_flies_none_and_the_same_law_runs(tmp_path):
     """[montecarlo] bounds = false: no bound flights, no bound columns, the laws' runs unchanged; the report says so."""
     import entryguide
