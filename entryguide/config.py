@@ -210,7 +210,8 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
     for eps, field in ((ob.observer_gain_eps, "observer.observer_gain_eps"), (mc_eps, "montecarlo.observer_gain_eps")):
         if eps is None:
             continue
-        fastest = float(np.max(np.abs(np.roots([1.0, ob.h1 / eps, ob.h2 / eps**2]))))
+        # the modes of s^2 + (h1/eps) s + h2/eps^2 are those of s^2 + h1 s + h2 over eps (eps^2 may underflow)
+        fastest = float(np.max(np.abs(np.roots([1.0, ob.h1, ob.h2])))) / eps
         if fastest * dt > RK4_STABLE:
             raise ConfigError(field, f"observer mode {fastest:.3g} 1/s is too fast for step_s = {dt:g} s "
                               f"(need |lambda| step <= {RK4_STABLE}); raise epsilon or lower numerics.step_s",

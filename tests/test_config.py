@@ -52,6 +52,9 @@ def _error(tmp_path, text):
         ("[dispersions.mass]\nlow_pct = -150.0\nhigh_pct = 5.0\n", ["dispersions.mass.low_pct", "[-99, 10000] %"]),
         ("[dispersions.mas]\n", ["dispersions.mas", "did you mean 'mass'"]),
         ("[observer]\nobserver_gain_eps = 0.01\n", ["observer.observer_gain_eps", "too fast"]),
+        # eps^2 underflows to 0 (found by tests/test_hardening.py): the modes are those of eps = 1 over eps
+        ("[observer]\nobserver_gain_eps = 2.6160870538858283e-263\n", ["observer.observer_gain_eps",
+                                                                        "observer mode 3.82e+262 1/s is too fast"]),
         ("[safeguards]\npreset = \"literal\"\n", ["safeguards.preset", "paper-literal"]),
         ("[safeguards]\nnussbaum_x_max = 1.0\n", ["bad.toml:2", "safeguards.nussbaum_x_max", "(0, 1) or inf",
                                                   "reverses the control direction"]),
