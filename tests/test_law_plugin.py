@@ -2,7 +2,6 @@
 flies through single, montecarlo and compare-laws, with a report that shows none of a study's rows."""
 import os
 import re
-import shutil
 import subprocess
 import sys
 import types
@@ -72,8 +71,10 @@ def test_a_law_added_as_one_module_and_one_line_flies_everywhere(tmp_path):
     text = registry.read_text()
     line = next(l for l in text.splitlines() if l.startswith("MODULES = ("))
     registry.write_text(text.replace(line, line[:-1] + ', "demo_bank")'))  # the one registration line
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")}
-    env.update(PYTHONPATH=str(tmp_path), XDG_CACHE_HOME=str(tmp_path / "cache"))
+    # the suite's kernel cache: the copy's shared sources are this checkout's (the same key), so only the new
+    # law's build and kernels compile (what adding a law costs a user)
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
+    env.update(PYTHONPATH=str(tmp_path))
 
     def run(*args):
         r = subprocess.run([sys.executable, "-m", "entryguide", *args], cwd=tmp_path, env=env, capture_output=True,
@@ -97,4 +98,3 @@ def test_a_law_added_as_one_module_and_one_line_flies_everywhere(tmp_path):
     for study_text in ("(paper)", "The paper's claims", "Ablation", "Equal tuning", "performance recovery", "nussbaum",
                        "hgogl"):
         assert study_text not in md, study_text
-    shutil.rmtree(tmp_path / "cache", ignore_errors=True)
