@@ -39,6 +39,7 @@ class _Progress:
     def __init__(self, helper: subprocess.Popen):
         self.started: set[str] = set()
         self.finished: set[str] = set()
+        self.ended = False  # the helper closed its output (it exited, or was stopped)
         self.changed = threading.Condition()
         threading.Thread(target=self._read, args=(helper,), daemon=True).start()
 
@@ -49,14 +50,13 @@ class _Progress:
                 (self.started if what == "start" else self.finished).add(item)
                 self.changed.notify_all()
         with self.changed:
-            self.started.add("<eof>")
+            self.ended = True
             self.changed.notify_all()
 
     def wait(self, item: str, timeout: float) -> None:
         """Until ``item`` is finished, or the helper ended or has not started it."""
         with self.changed:
-            self.changed.wait_for(lambda: item in self.finished or "<eof>" in self.started
-                                  or item not in self.started, timeout)
+            self.changed.wait_for(lambda: item in self.finished or self.ended or item not in self.started, timeout)
 
 
 _progress: dict[int, _Progress] = {}  # helper pid -> its progress
@@ -79,10 +79,11 @@ def item(name: str, kind: str = PLAIN) -> str:
 
 
 def own_cycle(name: str) -> bool:
-    """Whether law ``name`` has its own guidance cycle (it always flies the full loop: no plain build to make)."""
+    """Whether law ``name`` has its own guidance cycle (``Law.cycle_parameter``: it always flies the full loop, so
+    there is no plain build to make)."""
     from entryguide import laws as registry
 
-    return registry.get(name).law.cycle is not None
+    return registry.get(name).law.cycle_parameter is not None
 
 
 def _first_kernel(name: str):

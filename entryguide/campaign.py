@@ -121,6 +121,7 @@ class Plan:
         ends = sorted({0, self.runs, *(runs for runs, _ in self.earlier if runs < self.runs)})
         return [(a, min(a + size, hi)) for lo, hi in zip(ends, ends[1:]) for a in range(lo, hi, size)]
 
+    @cached_property
     def bound_chunks(self) -> list[tuple[int, int]]:
         """Runs [a, b) of each bounds part: BOUND_CHUNKS chunks' runs, cut where the chunks are (each chunk lies
         in one of them)."""
@@ -128,15 +129,10 @@ class Plan:
 
     def bound_chunk_of(self, start: int, stop: int) -> tuple[int, int]:
         """The bounds part's runs [a, b) that hold the chunk [start, stop)."""
-        chunks = self._bound_chunk_list
-        a, b = chunks[bisect.bisect_right(chunks, (start, math.inf)) - 1]
+        a, b = self.bound_chunks[bisect.bisect_right(self.bound_chunks, (start, math.inf)) - 1]
         if not (a <= start and stop <= b):
             raise ValueError(f"no bounds part holds runs {start}-{stop - 1}")
         return a, b
-
-    @cached_property
-    def _bound_chunk_list(self) -> list[tuple[int, int]]:
-        return self.bound_chunks()
 
     @property
     def fingerprints(self) -> frozenset[str]:
@@ -482,7 +478,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
                 return True
         return False
 
-    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.bound_chunks()
+    todo = [(bd.BOUNDS_PART, a, b) for a, b in plan.bound_chunks
             if config.montecarlo.bounds and not done(bd.BOUNDS_PART, a, b)]
     todo += [(law, start, stop) for law in plan.laws for start, stop in plan.chunks() if not done(law, start, stop)]
     # the bar counts the law runs and the draws' bound flights (a draw's two open-loop flights count as one run):

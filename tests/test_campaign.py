@@ -264,7 +264,7 @@ def test_a_bounds_part_holds_several_chunks_and_each_run_gets_its_own_draws_boun
 
     config = small_config(runs=30, chunk=3, laws=["hgogl"])
     plan = plan_with(config)
-    assert BOUND_CHUNKS == 8 and plan.bound_chunks() == [(0, 24), (24, 30)]
+    assert BOUND_CHUNKS == 8 and plan.bound_chunks == [(0, 24), (24, 30)]
     assert plan.bound_chunk_of(21, 24) == (0, 24) and plan.bound_chunk_of(24, 27) == (24, 30)
     result = run_campaign(plan, tmp_path / "c", workers=2, progress=False)
     assert sorted(p.name for p in (tmp_path / "c" / "parts" / "_bounds").glob("*.parquet")) == [

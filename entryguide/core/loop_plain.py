@@ -18,18 +18,14 @@ import types
 from pathlib import Path
 
 from entryguide.core import loop as loop_full
-from entryguide.core.laws.base import direct_calls, kernel_functions, kernels
+from entryguide.core.laws.base import direct_calls, kernel_functions, kernels, python_function
 
 PREFIX = "loop_plain_"  #: a build's module is entryguide.core.loop_plain_<law module>_<8 hex>
 
 
-def _kernel_function(kernel):
-    return getattr(kernel, "py_func", kernel)  # a dispatcher's Python function (itself with NUMBA_DISABLE_JIT=1)
-
-
 def build_name(law_kernels) -> str:
     """The module name of the plain build of ``law_kernels``: stable across processes (the cache's key)."""
-    functions = [_kernel_function(k) for k in law_kernels]
+    functions = [python_function(k) for k in law_kernels]
     ident = "|".join(f"{f.__module__}:{f.__qualname__}" for f in functions)
     stem = functions[0].__module__.rpartition(".")[2].replace("-", "_")
     return f"{loop_full.__name__.rpartition('.')[0]}.{PREFIX}{stem}_{hashlib.sha256(ident.encode()).hexdigest()[:8]}"
@@ -43,7 +39,7 @@ def plain_loop(law_kernels) -> types.ModuleType:
     module.__file__ = loop_full.__file__  # its kernels' cache entries sit beside the full loop's (keyed apart)
     module.FEATURES = False
     module.LAW_CALLS = direct_calls(law_kernels)
-    module.LAW_SOURCES = tuple(sorted({str(Path(_kernel_function(k).__code__.co_filename).resolve())
+    module.LAW_SOURCES = tuple(sorted({str(Path(python_function(k).__code__.co_filename).resolve())
                                        for k in law_kernels}))
     sys.modules[name] = module  # numba's cache and pickling find the module of a kernel by name
     exec(loop_full.__loader__.get_code(loop_full.__name__), module.__dict__)  # loop.py's code (bytecode cache)

@@ -281,6 +281,11 @@ def _compiled(function, signature):
     return function
 
 
+def python_function(kernel):
+    """A kernel's Python function: a dispatcher's ``py_func`` (the kernel itself with NUMBA_DISABLE_JIT=1)."""
+    return getattr(kernel, "py_func", kernel)
+
+
 def kernel_functions(law: Law) -> tuple:
     """The five kernels of ``law`` (defaults filled in), as written: not compiled (a plain build inlines them)."""
     return tuple(getattr(law, field) or default for field, default in zip(KERNEL_FIELDS, KERNEL_DEFAULTS))
@@ -343,7 +348,7 @@ def direct_calls(law_kernels):
     :func:`law_activate`, ... and ignoring ``law``: each kernel's source is inlined into the loop's
     (numba IR), not called through its address (``docs/benchmarks.md``: 16 % of a paper run).
     """
-    command_, derivatives_, activate_, cycle_, project_ = (njit(inline="always")(getattr(k, "py_func", k))
+    command_, derivatives_, activate_, cycle_, project_ = (njit(inline="always")(python_function(k))
                                                           for k in law_kernels)
 
     @njit(inline="always")
