@@ -10,8 +10,10 @@ it, by flying FNPEG's profile, corrector and cycle with an *oracle* predictor th
   and mass factors, and the run's density-ratio profile q(h) = 1 + delta(h));
 * below that altitude h_c: the same constant factors and scale height, exactly, times the
   conditional mean of the Gauss-Markov shape given its value at h_c,
-  1 + delta(h_c) exp(-(h_c - h)/l), l the configuration's correlation length (the best a law can
-  do there: the shape is Markov in altitude, so the air below h_c is known only through it);
+  1 + delta(h_c) exp(-(h_c - h)/l), l the configuration's correlation length (the best estimate
+  there of a shape that is Markov in altitude; the plant's q(h) is a C1 Hermite curve through
+  the process's nodes 1 km apart, so it is Markov at the nodes only, and a depth between nodes
+  also pins the curve down to the next node below);
 * the L/D ratio exactly (C_L factor over C_D factor), and the true state (r, v, gamma, s), not the
   navigated one, as the predictor's initial state.
 
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import datetime as dt
 import math
 import subprocess
@@ -93,6 +96,7 @@ def oracle_rates(r, v, gam, e0, ef, sigma0, sigmaf, ratio, k_lod, prm):
     return longitudinal_derivatives(r, v, math.cos(gam), math.sin(gam), drag, lift, cos_bank, g, prm[ly.P_R0])
 
 
+@functools.lru_cache(maxsize=None)
 def oracle_module() -> types.ModuleType:
     """fnpeg's code executed in a module of its own whose predictor flies :func:`oracle_rates`."""
     name = f"{fnpeg.__name__}_lookahead_oracle"
@@ -208,6 +212,13 @@ def main() -> None:
                   f"{adaptive['median']:.3f} and {adaptive['p99']:.3f} km: "
                   + ("identifying the air already flown better leaves most of the miss."
                      if perfect["median"] > 0.5 * adaptive["median"] else "identification is what is missing.")]
+    for bank in args.bank_final:
+        b = rows[f"`fnpeg-adaptive`, `bank_final_deg` {bank:g}"]
+        lines += ["", f"`bank_final_deg` {bank:g} deg against the default: median {b['median']:.3f} km "
+                  f"({'better' if b['median'] < adaptive['median'] else 'worse'}), p99 {b['p99']:.3f} km "
+                  f"({'better' if b['p99'] < adaptive['p99'] else 'worse'}), V_f reached at {b['h_final']:.2f} km "
+                  f"instead of {adaptive['h_final']:.2f} km, {b['box']:.0%} of the draws in the deploy box "
+                  f"instead of {adaptive['box']:.0%}."]
     seen = [d for d in sorted(oracle) if 0.0 < d < 100.0]
     if seen:
         lines += ["", "Seeing the air below the vehicle: " + "; ".join(

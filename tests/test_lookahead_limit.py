@@ -1,8 +1,9 @@
 """scripts/lookahead_limit.py: its oracle predictor reads the truth it claims to read, and flies fnpeg's code.
 
-Oracles: the plant's density written again here (f_rho rho0 exp(-h / (f_hs hs)) q(h), q at a node of
-the run's profile equal to the node's value) over the nominal model's, and fnpeg's own predictor fed
-the constant ratio that the factors give when the run has no shape and no scale-height error.
+Oracles: the plant's own drag (core/dynamics.aero_accelerations, the loop's right-hand side) over
+the nominal model's, between the profile's nodes too; the same run without its shape for the trend
+below the depth; and fnpeg's own predictor fed the constant ratio that the factors give when the run
+has no shape and no scale-height error.
 """
 import importlib.util
 import math
@@ -13,7 +14,8 @@ import numpy as np
 import pytest
 
 from entryguide.core import layout as ly
-from entryguide.core.laws import fnpeg
+from entryguide.core.dynamics import aero_accelerations, model_drag
+from entryguide.core.laws import fnpeg, fnpeg_adaptive
 from entryguide.model import AtmospherePerturbation, Setup, parameter_vector
 from entryguide.dispersions import DispersionModel, run_parameters
 
@@ -41,29 +43,52 @@ def _run(shape: bool, hs_factor: float = 1.0):
     return np.ascontiguousarray(run_parameters(prm, draws, model)[0])
 
 
-def _truth(prm, h, q):
-    """The plant's drag over the nominal model's at altitude h with the shape q (Eq. 7 and 6b written again)."""
-    hs, f_hs = prm[ly.P_HS], prm[ly.P_HS_FACTOR]
-    return (prm[ly.P_DENSITY_FACTOR] * math.exp(-h / (hs * f_hs)) * q / math.exp(-h / hs)
-            * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR])
+def _plant_ratio(prm, h):
+    """The plant's drag over the nominal model's at altitude h (at any speed: the speed cancels)."""
+    r, v = prm[ly.P_R0] + h, 3000.0
+    return aero_accelerations(r, v, prm)[0] / model_drag(r, v, prm, 1.0)
 
 
 def test_the_oracle_reads_the_plant_above_h_c_and_the_conditional_mean_below(la):
     prm = _run(shape=True, hs_factor=1.015)
+    flat = prm[:ly.N_PARAM].copy()
+    flat[ly.P_ATM_N] = 0.0  # the same run without its shape
     assert prm[ly.P_ATM_N] > 0 and prm[ly.P_HS_FACTOR] == 1.015
-    h0, dh = prm[ly.P_ATM_H0], prm[ly.P_ATM_DH]
-    nodes = prm[ly.N_PARAM:ly.N_PARAM + int(prm[ly.P_ATM_N])]
-    assert np.std(nodes) > 0.01  # a real shape
-    i_c, decay = 30, 10e3
-    h_c = h0 + i_c * dh
-    for i in (i_c, i_c + 7, i_c + 40):  # at and above h_c: the truth, node by node
-        assert la.oracle_ratio(h0 + i * dh, (h_c, decay, 0.0, 0.0, 0.0), prm) == pytest.approx(
-            _truth(prm, h0 + i * dh, nodes[i]), rel=1e-12)
-    for i in (i_c - 3, i_c - 12):  # below: the trend exactly, the shape relaxing from q(h_c) over the decay
-        h = h0 + i * dh
-        expected = _truth(prm, h, 1.0 + (nodes[i_c] - 1.0) * math.exp(-(h_c - h) / decay))
+    h_c, decay = 31.4e3, 10e3  # between nodes (1 km apart)
+    for h in (h_c, h_c + 0.37e3, h_c + 6.5e3, h_c + 40.2e3):  # at and above h_c: the plant
+        assert la.oracle_ratio(h, (h_c, decay, 0.0, 0.0, 0.0), prm) == pytest.approx(_plant_ratio(prm, h), rel=1e-12)
+    q_c = _plant_ratio(prm, h_c) / _plant_ratio(flat, h_c)
+    assert abs(q_c - 1.0) > 0.005  # a real shape there
+    for h in (h_c - 2.6e3, h_c - 11.3e3):  # below: the plant's trend, the shape relaxing from q(h_c) over the decay
+        expected = _plant_ratio(flat, h) * (1.0 + (q_c - 1.0) * math.exp(-(h_c - h) / decay))
         assert la.oracle_ratio(h, (h_c, decay, 0.0, 0.0, 0.0), prm) == pytest.approx(expected, rel=1e-12)
-        assert abs(expected - _truth(prm, h, nodes[i])) > 1e-6  # not the truth there
+        assert abs(expected / _plant_ratio(prm, h) - 1.0) > 1e-4  # not the truth there
+
+
+def test_the_oracle_cycle_predicts_from_the_true_state_and_leaves_the_navigated_one(la):
+    """A cycle with navigation errors: the miss it reports is a prediction from the true state at its sigma_0,
+    and the loop's measurement vector is as it was."""
+    oracle = la.oracle_module()
+    prm = _run(shape=True)
+    prm[la.P_LOOKAHEAD], prm[fnpeg_adaptive.P_CORRELATION] = 2e3, 10e3
+    prm[fnpeg.P_BANK_FINAL] = math.radians(60.0)
+    y, meas, aux = np.zeros(ly.N_STATE), np.zeros(ly.N_MEAS), np.zeros(ly.N_AUX)
+    y[ly.Y_R], y[ly.Y_V], y[ly.Y_GAMMA], y[ly.Y_S] = prm[ly.P_R0] + 35e3, 5000.0, math.radians(-8.0), 300e3
+    meas[ly.M_R], meas[ly.M_V], meas[ly.M_GAMMA], meas[ly.M_S] = y[ly.Y_R] + 250.0, 4999.7, math.radians(-8.02), 300e3
+    meas[ly.M_DRAG], meas[ly.M_LIFT] = 60.0, 10.0
+    before = meas.copy()
+    demand = oracle.LAW.cycle(100.0, y, meas, prm, np.zeros((1, 1)), aux)
+    np.testing.assert_array_equal(meas, before)
+    sigma0 = y[fnpeg.Y_SIGMA0]
+    assert demand == pytest.approx(math.cos(sigma0), abs=1e-15)
+    ef = fnpeg.final_energy(prm)
+    h_c = y[ly.Y_R] - prm[ly.P_R0] - 2e3
+    args = (sigma0, fnpeg.energy(y[ly.Y_R], y[ly.Y_V], prm[ly.P_MU]), ef, prm[fnpeg.P_BANK_FINAL], (h_c, 10e3, 0.0, 0.0, 0.0),
+            1.0, prm[fnpeg.P_STEP], prm[ly.P_T_MAX] - 100.0, prm)
+    s_true = oracle.predict(y[ly.Y_R], y[ly.Y_V], y[ly.Y_GAMMA], y[ly.Y_S], *args)[0]
+    assert aux[fnpeg.A_MISS] == pytest.approx((s_true - prm[fnpeg.P_TARGET]) / 1e3, abs=1e-9)
+    s_nav = oracle.predict(meas[ly.M_R], meas[ly.M_V], meas[ly.M_GAMMA], meas[ly.M_S], *args)[0]
+    assert abs(s_nav - s_true) > 50.0  # from the navigated state it would differ: the check can fail
 
 
 def test_the_oracle_module_is_fnpeg_with_its_predictor_replaced_and_fnpeg_is_untouched(la):
@@ -71,8 +96,8 @@ def test_the_oracle_module_is_fnpeg_with_its_predictor_replaced_and_fnpeg_is_unt
     ratio C_L / C_D: the oracle copy's prediction is then fnpeg's own with those ratios, to rounding."""
     oracle = la.oracle_module()
     assert oracle.predictor_rates is la.oracle_rates and fnpeg.predictor_rates is not la.oracle_rates
-    code = [getattr(f, "py_func", f).__code__.co_code for f in (oracle.correct, fnpeg.correct)]
-    assert code[0] == code[1]  # fnpeg.py's corrector run again, not a copy
+    code = [getattr(f, "py_func", f).__code__ for f in (oracle.correct, fnpeg.correct)]
+    assert code[0].co_filename == code[1].co_filename and code[0].co_code == code[1].co_code  # fnpeg.py run again
     prm = _run(shape=False)
     k_drag = prm[ly.P_DENSITY_FACTOR] * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR]
     k_lod = prm[ly.P_CL_FACTOR] / prm[ly.P_CD_FACTOR]
