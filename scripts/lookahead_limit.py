@@ -19,11 +19,12 @@ it, by flying FNPEG's profile, corrector and cycle with an *oracle* predictor th
 
 ``lookahead_km`` 0 is a perfect identification of everything but the air not yet flown through; a
 large value is the whole profile.  Flown through the configuration's loop (actuator, reversals,
-sensors and navigation errors act on the loop as for any law) on the campaign's draws,
-beside fnpeg and fnpeg-adaptive (and fnpeg on the same draws without the density shape); prints median, p90, p99 and maximum of |downrange error| (km), and
-with ``--write`` puts the table, headed by its command, into docs/laws/fnpeg-adaptive.md between
-its markers.  On ``mars-realistic.toml`` every draw is within the physical bound's reach (its
-1000-run campaign), so |downrange error| is the excess over the bound there.
+sensors and navigation errors act on the loop as for any law) on the campaign's draws, beside
+fnpeg and fnpeg-adaptive (and fnpeg on the same draws without the density shape); prints median,
+p90, p99 and maximum of |downrange error| (km), and with ``--write`` puts the table, headed by its
+command, into docs/laws/fnpeg-adaptive.md between its markers. On ``mars-realistic.toml`` every draw
+is within the physical bound's reach (its 1000-run campaign), so |downrange error| is the excess
+over the bound there.
 
 The oracle is the package's own ``fnpeg`` module executed again in a module of its own with its
 ``predictor_rates`` replaced (the way ``core/loop_plain.py`` builds a loop per law): the corrector,

@@ -83,8 +83,9 @@ def test_the_oracle_cycle_predicts_from_the_true_state_and_leaves_the_navigated_
     assert demand == pytest.approx(math.cos(sigma0), abs=1e-15)
     ef = fnpeg.final_energy(prm)
     h_c = y[ly.Y_R] - prm[ly.P_R0] - 2e3
-    args = (sigma0, fnpeg.energy(y[ly.Y_R], y[ly.Y_V], prm[ly.P_MU]), ef, prm[fnpeg.P_BANK_FINAL], (h_c, 10e3, 0.0, 0.0, 0.0),
-            1.0, prm[fnpeg.P_STEP], prm[ly.P_T_MAX] - 100.0, prm)
+    e0 = fnpeg.energy(y[ly.Y_R], y[ly.Y_V], prm[ly.P_MU])
+    args = (sigma0, e0, ef, prm[fnpeg.P_BANK_FINAL], (h_c, 10e3, 0.0, 0.0, 0.0), 1.0, prm[fnpeg.P_STEP],
+            prm[ly.P_T_MAX] - 100.0, prm)
     s_true = oracle.predict(y[ly.Y_R], y[ly.Y_V], y[ly.Y_GAMMA], y[ly.Y_S], *args)[0]
     assert aux[fnpeg.A_MISS] == pytest.approx((s_true - prm[fnpeg.P_TARGET]) / 1e3, abs=1e-9)
     s_nav = oracle.predict(meas[ly.M_R], meas[ly.M_V], meas[ly.M_GAMMA], meas[ly.M_S], *args)[0]

@@ -167,6 +167,8 @@ def test_time_limit_is_a_status():
     assert t["t_final_s"] == pytest.approx(100.0, abs=0.11)
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning",  # the overflow, with the JIT off
+                            "ignore:invalid value encountered:RuntimeWarning")
 def test_paper_literal_law_overflows_and_is_reported_non_finite(reference):
     s = dataclasses.replace(Setup(), safeguards=Safeguards.paper_literal())
     t = fly_entry(s, "nussbaum", reference=reference).terminal
