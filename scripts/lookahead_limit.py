@@ -148,13 +148,16 @@ def fly(setup, reference, inputs, law: str, changes: dict | None = None, oracle_
 
 
 def stats(out, setup) -> dict:
-    """|downrange error| statistics (km), the runs ok, the final altitude and the runs in the deploy box."""
+    """|downrange error| statistics (km), also about its mean; the runs ok, the final altitude, the deploy box."""
     from entryguide.simulate import terminal_table
 
     table = terminal_table(setup, out)
-    miss = np.abs(table["downrange_error_km"])
+    error = table["downrange_error_km"]
+    miss = np.abs(error)
+    centred = np.abs(error - np.mean(error))  # the miss of the same flights aimed at the target plus their mean miss
     return dict(median=np.median(miss), p90=np.percentile(miss, 90), p99=np.percentile(miss, 99), max=miss.max(),
-                mean=float(np.mean(table["downrange_error_km"])), ok=int(np.sum(table["status"] == "ok")),
+                mean=float(np.mean(error)), sd=float(np.std(error)), centred_median=np.median(centred),
+                centred_p99=np.percentile(centred, 99), ok=int(np.sum(table["status"] == "ok")),
                 n=len(miss), h_final=float(np.median(table["h_final_km"])),
                 box=float(np.mean(table["in_deploy_box"])))
 
@@ -212,7 +215,12 @@ def main() -> None:
                   f"{perfect['median']:.3f} km and p99 {perfect['p99']:.3f} km, where `fnpeg-adaptive` flies "
                   f"{adaptive['median']:.3f} and {adaptive['p99']:.3f} km: "
                   + ("identifying the air already flown better leaves most of the miss."
-                     if perfect["median"] > 0.5 * adaptive["median"] else "identification is what is missing.")]
+                     if perfect["median"] > 0.5 * adaptive["median"] else "identification is what is missing."),
+                  "", ("Its miss is mostly spread, not bias" if perfect["sd"] > abs(perfect["mean"]) else
+                        "Its miss is mostly bias") + f": standard deviation {perfect['sd']:.3f} km, mean "
+                  f"{perfect['mean']:+.3f} km. Centred on its mean (as an aim point that knew the bias would fly, "
+                  f"to first order), it would be median {perfect['centred_median']:.3f} km and p99 "
+                  f"{perfect['centred_p99']:.3f} km."]
     for bank in args.bank_final:
         b = rows[f"`fnpeg-adaptive`, `bank_final_deg` {bank:g}"]
         lines += ["", f"`bank_final_deg` {bank:g} deg against the default: median {b['median']:.3f} km "
