@@ -164,9 +164,10 @@ def stats(out, setup) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", default=str(ROOT / "configs" / "mars-realistic.toml"))
-    ap.add_argument("--runs", type=int, default=1000)
-    ap.add_argument("--seed", type=int, default=20190425)
+    ap.add_argument("--config", default=str(ROOT / "configs" / "mars-realistic.toml"),
+                    help="a TOML file with a gauss-markov density shape")
+    ap.add_argument("--runs", type=int, default=1000, help="draws of the campaign")
+    ap.add_argument("--seed", type=int, default=20190425, help="the campaign's root seed")
     ap.add_argument("--lookahead", type=float, nargs="+", default=[0.0, 1.0, 2.0, 3.0, 1000.0], help="km")
     ap.add_argument("--bank-final", type=float, nargs="*", default=[30.0, 90.0],
                     help="also fly fnpeg-adaptive with these bank_final_deg (deg)")
@@ -174,12 +175,17 @@ def main() -> None:
     args = ap.parse_args()
 
     from entryguide.campaign import campaign_inputs, plan_with
+    from entryguide import Error
     from entryguide.config import load_config
     from entryguide.model import AtmospherePerturbation
 
-    config = plan_with(load_config(args.config), runs=args.runs, seed=args.seed).config
+    try:
+        config = plan_with(load_config(args.config), runs=args.runs, seed=args.seed).config
+    except Error as exc:  # a bad file, --runs or --seed: the package's one-line message
+        ap.error(str(exc))
     if config.atmosphere.model != "gauss-markov":
-        sys.exit(f"lookahead_limit.py: {args.config}: the oracle's conditional mean needs a gauss-markov shape")
+        ap.error(f"--config {args.config}: [atmosphere.perturbation] model must be gauss-markov (the oracle's "
+                 f"conditional mean is that shape's), got {config.atmosphere.model!r}")
     setup, reference, _, inputs = campaign_inputs(config)
     correlation_m = config.atmosphere.correlation_km * 1e3
     rows = {}
