@@ -52,8 +52,8 @@ import numpy as np
 from entryguide.core import layout as ly
 from entryguide.core import loop as loop_full
 from entryguide.core.actuator import clip
-from entryguide.core.atmosphere import gravity, profile_ratio
-from entryguide.core.dynamics import longitudinal_derivatives, model_drag
+from entryguide.core.atmosphere import density, gravity, profile_ratio
+from entryguide.core.dynamics import drag_and_lift, longitudinal_derivatives, model_drag
 from entryguide.core.laws import fnpeg, fnpeg_adaptive
 from entryguide.core.laws.base import kernels
 
@@ -69,10 +69,13 @@ assert P_LOOKAHEAD < ly.P_LAW0 + ly.N_LAW_PARAM
 
 @njit
 def true_ratio(altitude, prm, shape):
-    """The plant's drag over the nominal model's at ``altitude`` with the density shape q = ``shape``, -."""
-    hs = prm[ly.P_HS]
-    scale = math.exp(-altitude / (hs * prm[ly.P_HS_FACTOR]) + altitude / hs)
-    return prm[ly.P_DENSITY_FACTOR] * scale * shape * prm[ly.P_CD_FACTOR] / prm[ly.P_MASS_FACTOR]
+    """The plant's drag over the nominal model's at ``altitude`` with the density shape q = ``shape``, -.
+
+    The plant's own density (Eq. 7 with the run's factors, core.dynamics.plant_density but for q) and
+    drag (core.dynamics.drag_and_lift) over core.dynamics.model_drag, at a speed that cancels.
+    """
+    rho = density(altitude, prm[ly.P_RHO0], prm[ly.P_HS] * prm[ly.P_HS_FACTOR], prm[ly.P_DENSITY_FACTOR]) * shape
+    return drag_and_lift(rho, 1.0, prm)[0] / model_drag(prm[ly.P_R0] + altitude, 1.0, prm, 1.0)
 
 
 @njit
