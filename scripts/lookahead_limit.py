@@ -31,7 +31,7 @@ The oracle is the package's own ``fnpeg`` module executed again in a module of i
 profile, filters and fallback it flies are fnpeg's code, not a copy.
 
 Usage:  python scripts/lookahead_limit.py [--config configs/mars-realistic.toml] [--runs 1000]
-        [--seed 20190425] [--lookahead 0 1 2 3 1000] [--bank-final 30 90] [--write]
+        [--seed 20190425] [--lookahead 0 1 2 3 1000] [--bank-final 0 30 70 90 120] [--write]
 """
 from __future__ import annotations
 
@@ -63,6 +63,7 @@ ROOT = Path(__file__).resolve().parents[1]
 njit = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy")
 PAGE = ROOT / "docs" / "laws" / "fnpeg-adaptive.md"
 BEGIN, END = "<!-- lookahead_limit: begin -->", "<!-- lookahead_limit: end -->"
+GOAL_MEDIAN_KM, GOAL_P99_KM = 0.05, 0.5  # issue 22's goal for |downrange error| on mars-realistic.toml
 P_LOOKAHEAD = fnpeg_adaptive.P_HS_SIGMA + 1  # the slot after fnpeg-adaptive's parameters (free in the law block)
 assert P_LOOKAHEAD < ly.P_LAW0 + ly.N_LAW_PARAM
 
@@ -134,6 +135,7 @@ def fly(setup, reference, inputs, law: str, changes: dict | None = None, oracle_
     from entryguide import laws as law_registry
     from entryguide.dispersions import run_parameters
     from entryguide.model import initial_state, parameter_vector
+    from entryguide.reference import reference_final_bank_deg
     from entryguide.simulate import law_parameters
 
     packed = "fnpeg-adaptive" if oracle_m else law
@@ -172,8 +174,9 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=1000, help="draws of the campaign")
     ap.add_argument("--seed", type=int, default=20190425, help="the campaign's root seed")
     ap.add_argument("--lookahead", type=float, nargs="+", default=[0.0, 1.0, 2.0, 3.0, 1000.0], help="km")
-    ap.add_argument("--bank-final", type=float, nargs="*", default=[30.0, 90.0],
-                    help="also fly fnpeg-adaptive with these bank_final_deg (deg)")
+    ap.add_argument("--bank-final", type=float, nargs="*", default=[0.0, 30.0, 70.0, 90.0, 120.0],
+                    help="also fly fnpeg-adaptive and the perfect identification with these bank_final_deg "
+                         "(deg)")
     ap.add_argument("--write", action="store_true", help="put the table into docs/laws/fnpeg-adaptive.md")
     args = ap.parse_args()
 
@@ -181,11 +184,20 @@ def main() -> None:
     from entryguide import Error
     from entryguide.config import load_config
     from entryguide.model import AtmospherePerturbation
+    from entryguide.reference import reference_final_bank_deg
+    from entryguide.simulate import law_parameters
 
     try:
         config = plan_with(load_config(args.config), runs=args.runs, seed=args.seed).config
     except Error as exc:  # a bad file, --runs or --seed: the package's one-line message
         ap.error(str(exc))
+    bank_range = next(prm for prm in fnpeg.PARAMETERS if prm.name == "bank_final_deg")
+    for bank in args.bank_final:
+        if not bank_range.lo <= bank <= bank_range.hi:
+            ap.error(f"--bank-final: must be in [{bank_range.lo:g}, {bank_range.hi:g}] deg, got {bank:g}")
+    for depth in args.lookahead:
+        if not depth >= 0.0:
+            ap.error(f"--lookahead: must be in [0, inf) km, got {depth:g}")
     if config.atmosphere.model != "gauss-markov":
         ap.error(f"--config {args.config}: [atmosphere.perturbation] model must be gauss-markov (the oracle's "
                  f"conditional mean is that shape's), got {config.atmosphere.model!r}")
@@ -197,7 +209,7 @@ def main() -> None:
     for bank in args.bank_final:
         rows[f"`fnpeg-adaptive`, `bank_final_deg` {bank:g}"] = stats(
             fly(setup, reference, inputs, "fnpeg-adaptive", {"bank_final_deg": bank}), setup)
-    oracle = {}
+    oracle, shaped = {}, {}
     for depth in args.lookahead:
         t0 = time.time()
         what = ("oracle: the whole density profile" if depth >= 100.0 else
@@ -206,6 +218,11 @@ def main() -> None:
         oracle[depth] = rows[what] = stats(fly(setup, reference, inputs, "", oracle_m=(depth * 1e3, correlation_m)),
                                            setup)
         print(f"  lookahead {depth:g} km flown in {time.time() - t0:.1f} s", file=sys.stderr)
+        if depth == 0.0:  # the perfect identification flown on each other profile of FNPEG's family
+            for bank in args.bank_final:
+                shaped[bank] = rows[f"oracle: perfect identification, `bank_final_deg` {bank:g}"] = stats(
+                    fly(setup, reference, inputs, "", {"bank_final_deg": bank}, oracle_m=(0.0, correlation_m)),
+                    setup)
     flat = dataclasses.replace(inputs, model=dataclasses.replace(inputs.model, atmosphere=AtmospherePerturbation()))
     rows["`fnpeg`, the same draws without the density shape"] = stats(fly(setup, reference, flat, "fnpeg"), setup)
     command = " ".join(["python scripts/lookahead_limit.py", *sys.argv[1:]])
@@ -237,6 +254,22 @@ def main() -> None:
                   f"({'better' if b['p99'] < adaptive['p99'] else 'worse'}), V_f reached at {b['h_final']:.2f} km "
                   f"instead of {adaptive['h_final']:.2f} km, {b['box']:.0%} of the draws in the deploy box "
                   f"instead of {adaptive['box']:.0%}."]
+    if shaped and 0.0 in oracle:
+        family = {**shaped, "default": oracle[0.0]}
+        default_deg = law_parameters(setup, "fnpeg-adaptive").bank_final_deg or reference_final_bank_deg(setup)
+        name = lambda b: f"{default_deg:.1f} deg (the default)" if b == "default" else f"{b:g} deg"  # noqa: E731
+        best_median = min(family, key=lambda b: family[b]["median"])
+        best_p99 = min(family, key=lambda b: family[b]["p99"])
+        met = [b for b, s in family.items() if s["median"] <= GOAL_MEDIAN_KM and s["p99"] <= GOAL_P99_KM]
+        lines += ["", f"The perfect identification on every profile flown here (`bank_final_deg` "
+                  f"{', '.join(name(b) for b in family)}): its smallest median is {family[best_median]['median']:.3f} km "
+                  f"(`bank_final_deg` {name(best_median)}: p99 {family[best_median]['p99']:.3f} km, V_f reached at "
+                  f"{family[best_median]['h_final']:.2f} km, {family[best_median]['box']:.0%} in the deploy box), its "
+                  f"smallest p99 {family[best_p99]['p99']:.3f} km (`bank_final_deg` {name(best_p99)}); "
+                  + (f"the goal (median <= {GOAL_MEDIAN_KM} km, p99 <= {GOAL_P99_KM} km) is met with "
+                     f"`bank_final_deg` {', '.join(name(b) for b in met)}." if met else
+                     f"none of these profiles meets the goal (median <= {GOAL_MEDIAN_KM} km, p99 <= {GOAL_P99_KM} km) "
+                     f"even with a perfect identification.")]
     seen = [d for d in sorted(oracle) if 0.0 < d < 100.0]
     if seen:
         lines += ["", "Seeing the air below the vehicle: " + "; ".join(

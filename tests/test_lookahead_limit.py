@@ -113,3 +113,17 @@ def test_the_oracle_module_is_fnpeg_with_its_predictor_replaced_and_fnpeg_is_unt
     assert seen[0] == pytest.approx(own[0], rel=1e-12)
     wrong = fnpeg.predict(r, v, gam, 0.0, sigma0, e0, ef, sigmaf, fnpeg.constant_ratio(1.0), 1.0, 2.0, 500.0, prm)
     assert abs(wrong[0] - seen[0]) > 1e3  # the factors move the prediction by km: the check can fail
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--bank-final", "-5"], "--bank-final: must be in [0, 180] deg, got -5"),
+    (["--bank-final", "nan"], "--bank-final: must be in [0, 180] deg, got nan"),
+    (["--lookahead", "-1"], "--lookahead: must be in [0, inf) km, got -1"),
+])
+def test_bad_options_are_a_one_line_error_and_exit_2_before_any_flight(la, argv, message, monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["lookahead_limit.py", "--runs", "2", *argv])
+    monkeypatch.setattr(la, "fly", lambda *a, **k: pytest.fail("flew despite a bad option"))
+    with pytest.raises(SystemExit) as exit_:
+        la.main()
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == f"lookahead_limit.py: error: {message}"
