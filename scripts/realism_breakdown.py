@@ -4,8 +4,9 @@ Flies the default campaign's draws (Table 2, seed 20190425) for the tracking law
 range-controlling laws in the paper's ideal loop, with each part of configs/flight.toml
 alone (the 1 s guidance cycle, the MSL-class actuator, the reversals with their 15 deg
 minimum bank) and with all three, and prints each law's mean and standard deviation of
-the downrange error and its mean time in saturation.  The README's sentence on what
-realism costs comes from this table.
+the downrange error and its mean time in saturation.  docs/results/flight.md's table of what
+each part costs is written by scripts/make_docs.py; this script is the quick look beside it,
+with the time in saturation.
 
 Usage:  python scripts/realism_breakdown.py [--runs 200]
 """

@@ -201,6 +201,30 @@ def test_the_checker_rejects_what_does_not_parse():
         check_argv(["entryguide", "montecarlo", "--no-such-option"])
 
 
+GLOBAL_OPTIONS = {"--config", "--debug", "--help", "--progress", "--no-progress"}  # api.md says who takes them
+
+
+def test_api_page_lists_every_option_of_every_command():
+    """docs/api.md claims the full option lists: every option of a subcommand is in one of its rows."""
+    _, group = cli()
+    rows = [line for line in (DOCS / "api.md").read_text().splitlines() if line.startswith("| `entryguide ")]
+    api = (DOCS / "api.md").read_text()
+    for opt in sorted(GLOBAL_OPTIONS - {"--help"}):
+        takers = sorted(sub for sub in group.commands if opt in options(sub))
+        assert f"`{opt}" in api or f"/{opt}" in api, f"docs/api.md does not say that commands take {opt}"
+        said = api.split(f"{opt}", 1)[0].rsplit("\n\n", 1)[-1]  # the paragraph up to its first mention
+        assert len(takers) == len(group.commands) or all(f"`{sub}`" in said for sub in takers), \
+            f"docs/api.md does not name the commands that take {opt}: {takers}"
+    for sub in group.commands:
+        listed = set()
+        for row in rows:
+            if row.startswith(f"| `entryguide {sub} ") or row.startswith(f"| `entryguide {sub}`"):
+                listed |= set(re.findall(r"--[a-z][a-z-]*", row.replace("\\|", "/").split("|")[1]))
+        assert listed or sub == "laws" or any(f"`entryguide {sub}" in r for r in rows), f"docs/api.md has no row for {sub}"
+        missing = sorted(options(sub) - GLOBAL_OPTIONS - listed)
+        assert not missing, f"docs/api.md's row of entryguide {sub} lacks {missing}"
+
+
 # ---------------------------------------------------------------- code, scripts, laws
 
 

@@ -416,7 +416,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     lateral = FEATURES and prm[ly.P_LATERAL] != 0.0
     actuator = FEATURES and prm[ly.P_ACTUATOR] != 0.0
     # with a tabulated density profile the plant is only C1 at its nodes, which no step cut handles, and its
-    # integration error is metres at the default step (README, "Numerics"): the law's kinks and the actuator's
+    # integration error is metres at the default step (docs/numerics.md): the law's kinks and the actuator's
     # limits are then placed on the step's dense output (a quarter of the cost), terminal events, the
     # activation and reversals still by partial RK4 steps
     profiled = FEATURES and has_profile(prm)

@@ -11,7 +11,7 @@ auxiliary system u' = (-u + u_c)/tau (Eq. 19) and the control law (Eq. 24)
 
 the vehicle flies cos(sigma) = sat(u).  The named safeguards of ``[safeguards]``
 (demand limit, damping-gain cap, projection of X, derivative filter for dg*/dt,
-observer input) are documented in the README; ``preset = "paper-literal"`` switches
+observer input) are documented in docs/laws/nussbaum.md; ``preset = "paper-literal"`` switches
 them off.  ``safeguards.gstar_rate = "analytic"`` replaces the derivative filter by the
 chain rule from measured quantities, with the exact dg*/dx1 (:func:`gstar_derivatives`).
 """

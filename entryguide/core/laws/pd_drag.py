@@ -31,7 +31,7 @@ def command(t, y, meas, prm, tab, aux):
 LAW = Law(
     name="pd-drag",
     label="PD drag-error law (example)",
-    source="linearised drag tracking about the reference bank (README, Adding a law)",
+    source="linearised drag tracking about the reference bank (docs/architecture.md, Adding a law)",
     command=command,
     parameters=PARAMETERS,
     tuning=second_order_tuning("kp_per_s2", "kd_per_s", "kp", "kd"),
