@@ -15,12 +15,25 @@ SINGLE_JSON_KEYS = (
 )
 
 
-def laws_table(laws) -> str:
-    """The `entryguide laws` listing of :func:`entryguide.list_laws`."""
-    rows = [("name", "label", "source")] + [(law.name, law.label, law.source) for law in laws]
-    w0 = max(len(r[0]) for r in rows)
-    w1 = max(len(r[1]) for r in rows)
-    return "\n".join(f"{a:<{w0}}  {b:<{w1}}  {c}" for a, b, c in rows)
+def laws_table(laws, width: int | None = None) -> str:
+    """The `entryguide laws` listing of :func:`entryguide.list_laws`: a row per law when the rows fit in
+    ``width`` characters (default: the terminal's, ``COLUMNS`` when set), else the label beside the
+    name and the source wrapped under it."""
+    import shutil
+    import textwrap
+
+    width = width or shutil.get_terminal_size().columns
+    rows = [(law.name, law.label, law.source) for law in laws]
+    w0 = max(len("name"), *(len(r[0]) for r in rows))
+    w1 = max(len("label"), *(len(r[1]) for r in rows))
+    if w0 + w1 + 4 + max(len(r[2]) for r in rows) <= width:
+        return "\n".join(f"{a:<{w0}}  {b:<{w1}}  {c}" for a, b, c in [("name", "label", "source"), *rows])
+    lines = [f"{'name':<{w0}}  label / source"]
+    for a, b, c in rows:
+        lines.append(f"{a:<{w0}}  {b}")
+        lines += textwrap.wrap(c, max(width, w0 + 26), initial_indent=" " * (w0 + 2),
+                               subsequent_indent=" " * (w0 + 2), break_on_hyphens=False)
+    return "\n".join(lines)
 
 
 def check_out_folder(out) -> None:

@@ -308,3 +308,20 @@ def test_a_huge_folder_name_is_one_short_line(args):
     r = invoke(*args, "y" * 100_000)
     assert r.exit_code == 2 and r.output.startswith("error: ") and len(r.output.splitlines()) == 1, r.output[:300]
     assert len(r.output) < 500
+
+
+def test_laws_listing_fits_the_terminal_and_keeps_every_source_whole():
+    """`entryguide laws` at 80 columns: no line wider, each law's name, label and whole source (rewrapped) in it;
+    wide enough, one row per law."""
+    import entryguide
+
+    laws = entryguide.list_laws()
+    narrow = CliRunner(env={"COLUMNS": "80"}).invoke(app, ["laws"]).output
+    assert max(len(line) for line in narrow.splitlines()) <= 80, narrow
+    flat = " ".join(narrow.split())
+    for law in laws:
+        assert f"{law.name} {' '.join(law.label.split())} {' '.join(law.source.split())}" in flat, law.name
+    wide = CliRunner(env={"COLUMNS": "400"}).invoke(app, ["laws"]).output.splitlines()
+    assert len(wide) == len(laws) + 1 and wide[0].split() == ["name", "label", "source"]
+    assert [line.split()[0] for line in wide[1:]] == [law.name for law in laws]
+    assert all(line.rstrip().endswith(law.source) for line, law in zip(wide[1:], laws))
