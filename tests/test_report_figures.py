@@ -46,3 +46,20 @@ def test_a_figure_a_child_cannot_write_raises_in_the_parent(tmp_path, forks):
         with parallel_figures(2):
             save_figure(_draw(plt, 1), tmp_path / "missing-folder", "f.png")
     assert forks
+
+
+def test_every_law_of_a_report_has_a_colour_of_its_own():
+    """All registered laws in one report: distinct colours, nussbaum and hgogl keep theirs (tab10's blue and
+    orange), and a law's colour is the same whatever figure asks (it depends on the report's laws only)."""
+    from entryguide.laws import USER_LAWS
+    from entryguide.report.figures import _color, law_colors
+
+    laws = list(USER_LAWS)
+    assert len(laws) >= 9
+    colors = law_colors(tuple(laws))
+    assert len(set(colors.values())) == len(laws), colors
+    assert colors["nussbaum"] == "#1f77b4" and colors["hgogl"] == "#ff7f0e"
+    assert [_color(law, laws) for law in laws] == [colors[law] for law in laws]
+    assert _color("reference", laws) == "black"
+    many = [f"law{k}" for k in range(20)]  # unregistered names: the free colours, 20 before any repeats
+    assert len(set(law_colors(tuple(many)).values())) == 20

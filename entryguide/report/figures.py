@@ -5,6 +5,7 @@ the laws that declare an observer.  A study adds its own figures through its ``f
 """
 from __future__ import annotations
 
+import functools
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -26,12 +27,24 @@ def _label(law: str) -> str:
     return REFERENCE if law == REFERENCE else registry.label(law)
 
 
-def _color(law: str, i: int) -> str:
-    """The law's own colour, else the i-th free one of matplotlib's cycle (C0, C1 left to the first two)."""
-    if law == REFERENCE:
-        return "black"
-    own = registry.get(law).law.color if law in registry.REGISTRY else None
-    return own or f"C{i + 2}"
+@functools.lru_cache(maxsize=None)
+def law_colors(laws: tuple[str, ...]) -> dict[str, str]:
+    """Each law's colour in every figure of a report on ``laws``: its own (``Law.color``), else the next
+    one of matplotlib's tab10 that no law of ``laws`` owns, then of tab20's light shades; hex strings."""
+    from matplotlib import colormaps
+    from matplotlib.colors import to_hex
+
+    own = {law: to_hex(registry.get(law).law.color) for law in laws
+           if law in registry.REGISTRY and registry.get(law).law.color}
+    tab20 = colormaps["tab20"].colors
+    palette = [to_hex(c) for c in colormaps["tab10"].colors] + [to_hex(c) for c in tab20[1::2]]
+    free = iter([c for c in palette if c not in own.values()] * (1 + len(laws) // len(palette)))
+    return {law: own.get(law) or next(free) for law in laws}
+
+
+def _color(law: str, laws: list[str]) -> str:
+    """``law``'s colour in a report on ``laws`` (:func:`law_colors`); the reference is black."""
+    return "black" if law == REFERENCE else law_colors(tuple(laws))[law]
 
 
 #: the share of each law's runs a shared axis may leave out at each end (its 0.5 and 99.5 percentiles)
@@ -195,7 +208,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | 
         for i, law in enumerate(which):
             df = nominal[law]
             ls = "--" if law == REFERENCE else "-"
-            ax.plot(df[x], df[y], ls, color=_color(law, i), lw=1.2, label=_label(law))
+            ax.plot(df[x], df[y], ls, color=_color(law, laws), lw=1.2, label=_label(law))
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         legend(ax)
@@ -213,7 +226,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | 
     for i, law in enumerate(laws):
         df = nominal[law]
         s_ref = np.interp(df["t_s"], ref["t_s"], ref["downrange_km"])
-        axes[1].plot(df["t_s"], df["downrange_km"] - s_ref, color=_color(law, i), lw=1.2,
+        axes[1].plot(df["t_s"], df["downrange_km"] - s_ref, color=_color(law, laws), lw=1.2,
                      label=_label(law))
     axes[1].set_xlabel("time (s)")
     axes[1].set_ylabel("downrange minus reference\ndownrange at equal time (km)")
@@ -242,7 +255,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | 
         df = nominal[law]
         on = df["feedback_active"].to_numpy()
         axes[0, 1].plot(df["t_s"][on], (df["drag_rate_hat_ms3"] - df["drag_rate_ms3"])[on],
-                        color=_color(law, laws.index(law)), lw=1.2, label=_label(law))
+                        color=_color(law, laws), lw=1.2, label=_label(law))
     if observed:
         axes[0, 1].set_xlabel("time (s)")
         axes[0, 1].set_ylabel("drag-rate estimate error (m/s^3)")
@@ -270,7 +283,7 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
     for i, law in enumerate(laws):
         sub = scatter[scatter["law"] == law]
         ax = axes.flat[i]
-        ax.scatter(sub["downrange_error_km"], sub["altitude_error_km"], s=5, alpha=0.6, color=_color(law, i))
+        ax.scatter(sub["downrange_error_km"], sub["altitude_error_km"], s=5, alpha=0.6, color=_color(law, laws))
         ax.set_title(f"{_label(law)} ({len(sub)} runs)")
         ax.set_xlabel("downrange error (km)")
         ax.set_ylabel("altitude error (km)")
@@ -284,7 +297,7 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
         lim = robust_range(data)  # one law's tails do not set the shared bins
         bins = np.linspace(lim[0], lim[1], 41) if lim is not None else 10
         for i, law in enumerate(laws):
-            axes[j].hist(data[i], bins=bins, histtype="step", lw=1.4, color=_color(law, i),
+            axes[j].hist(data[i], bins=bins, histtype="step", lw=1.4, color=_color(law, laws),
                          label=_label(law))
         axes[j].set_xlabel(QUANTITIES[q])
         axes[j].set_ylabel("runs")
@@ -305,7 +318,7 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
             for i, law in enumerate(shown):
                 ax = axes[r * len(shown) + i, c]
                 sub = scatter[scatter["law"] == law]
-                ax.scatter(sub[f"{name}_factor"], sub[q], s=3, alpha=0.5, color=_color(law, laws.index(law)))
+                ax.scatter(sub[f"{name}_factor"], sub[q], s=3, alpha=0.5, color=_color(law, laws))
                 if r == len(QUANTITIES) - 1 and i == len(shown) - 1:
                     ax.set_xlabel(f"{name} factor (-)")
                 if c == 0:
@@ -317,10 +330,10 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
         fig, axes = plt.subplots(1, 2, figsize=(11 if len(laws) <= MAX_LEGEND_INSIDE else 13, 4.2))
         for i, law in enumerate(laws):
             sub = scatter[scatter["law"] == law]
-            axes[0].scatter(sub["altitude_floor_km"], sub["altitude_error_km"], s=4, alpha=0.5, color=_color(law, i),
+            axes[0].scatter(sub["altitude_floor_km"], sub["altitude_error_km"], s=4, alpha=0.5, color=_color(law, laws),
                             label=_label(law))
             axes[1].scatter(sub["downrange_bound_km"], sub["downrange_error_km"], s=4, alpha=0.5,
-                            color=_color(law, i), label=_label(law))
+                            color=_color(law, laws), label=_label(law))
         lim = np.array([ok["altitude_floor_km"].min(), ok["altitude_floor_km"].max()])
         axes[0].plot(lim, lim, "k--", lw=1.0, label="error = floor")
         axes[0].set_xlabel("altitude floor: error of an exact drag tracker (km)")
@@ -359,7 +372,7 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
                                    ls="--", color="black", label="deploy box"))
         for i, law in enumerate(laws):
             sub = scatter[scatter["law"] == law]
-            ax.scatter(sub["mach_final"], sub["dynamic_pressure_final_pa"], s=5, alpha=0.5, color=_color(law, i),
+            ax.scatter(sub["mach_final"], sub["dynamic_pressure_final_pa"], s=5, alpha=0.5, color=_color(law, laws),
                        label=_label(law))
         ax.set_xlabel("Mach at V_f (-)")
         ax.set_ylabel("dynamic pressure at V_f (Pa)")
