@@ -346,22 +346,25 @@ def unfinished_hint(folder: Path) -> str:
     return f"complete it with: entryguide montecarlo --resume --out {folder}"
 
 
-def prepare_folder(folder: Path, plan: Plan, resume: bool) -> Plan:
-    """Check or create the campaign folder; on resume return the stored plan."""
+def prepare_folder(folder: Path, plan: Plan, resume: bool, command: str = "") -> Plan:
+    """Check or create the campaign folder (its plan records ``command``, the one that starts it); on
+    resume return the stored plan."""
     if resume:
         return read_plan(folder, "--resume")[0]
     check_new_folder(folder)
     make_folder(folder)
-    write_json({**provenance(), "fingerprint": plan.fingerprint, "plan": plan.to_dict()}, folder / PLAN_FILE)
+    write_json({**provenance(), "fingerprint": plan.fingerprint, "plan": plan.to_dict(), "command": command},
+               folder / PLAN_FILE)
     return plan
 
 
 DERIVED_FILES = (MANIFEST_FILE, "report.md", "report.html", "runs.parquet", "summary.csv", "summary.md")
 
 
-def _resumed_plan(folder: Path, plan: Plan) -> Plan:
+def _resumed_plan(folder: Path, plan: Plan, command: str = "") -> Plan:
     """The plan a resume flies: the stored one, or ``plan`` where it grows the stored one (then the
-    folder's finished outputs go, the manifest first: they describe fewer runs)."""
+    folder's finished outputs go, the manifest first: they describe fewer runs; the plan records
+    ``command`` among its growths)."""
     stored, record = read_plan(folder, "--resume")
     if not (plan.earlier and plan.earlier[-1] == (stored.runs, stored.fingerprint) and plan.runs > stored.runs):
         return stored
@@ -372,7 +375,8 @@ def _resumed_plan(folder: Path, plan: Plan) -> Plan:
             pass
         except OSError as exc:
             raise OutputError(exc.errno, f"--resume: cannot remove {folder / name}: {exc.strerror or exc}") from None
-    grown = [*record.get("grown", []), {"from_runs": stored.runs, "to_runs": plan.runs, **provenance()}]
+    grown = [*record.get("grown", []), {"from_runs": stored.runs, "to_runs": plan.runs, **provenance(),
+                                        "command": command}]
     write_json({**record, "fingerprint": plan.fingerprint, "plan": plan.to_dict(), "grown": grown}, folder / PLAN_FILE)
     return plan
 
@@ -457,7 +461,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
     from tqdm import tqdm
 
     if resume:
-        plan = _resumed_plan(folder, plan)
+        plan = _resumed_plan(folder, plan, command)
     else:
         check_new_folder(folder)
     config = plan.config
@@ -514,7 +518,7 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
 
     with _maybe(todo, lambda: backends.open_backend(choice, held_lock_fds())) as backend:
         if not resume:  # the cluster answered: now the folder gets its plan
-            plan = prepare_folder(folder, plan, resume=False)
+            plan = prepare_folder(folder, plan, resume=False, command=command)
         for part_from, part_to in copies:  # before the folder's first flown part: the copies come first
             copy_file(part_from, part_to)
         if on_start is not None:
@@ -538,6 +542,18 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
         where = backend.describe() if backend is not None else {"backend": choice.name, "scheduler": choice.scheduler,
                                                                  "workers": choice.workers}
     return _assemble(plan, folder, setup, reference, where, wall, remaining, command)
+
+
+def command_history(folder: Path, command: str) -> list[dict]:
+    """The invocations that flew into ``folder``, in order: the one that started it, each that grew it,
+    and ``command`` (the one finishing it) when it is another, a resume; ``{"role", "command"}`` each,
+    a command as typed (its paths relative to where it ran; "" where none was recorded)."""
+    _, record = read_plan(folder)
+    history = [{"role": "started", "command": record.get("command", "")}]
+    history += [{"role": "grown", "command": g.get("command", "")} for g in record.get("grown", [])]
+    if command != history[-1]["command"]:
+        history.append({"role": "resumed", "command": command})
+    return history
 
 
 def _law_runs(law: str, start: int, stop: int) -> int:
@@ -603,7 +619,8 @@ def _assemble(plan: Plan, folder: Path, setup: Setup, reference: Reference, wher
     manifest = {
         "complete": True,
         **provenance(),  # the code that flew: version, git revision, source hash, kernel cache key
-        "command": command,
+        "command": command,  # the invocation that finished it; the history: below
+        "commands": command_history(folder, command),
         "fingerprint": plan.fingerprint,
         "root_seed": plan.config.montecarlo.seed,
         "sampling": plan.config.montecarlo.sampling,

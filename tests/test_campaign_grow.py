@@ -42,6 +42,12 @@ def test_a_grown_campaign_equals_the_campaign_flown_at_once(grown, default_campa
     assert not (folder / "report.md").exists()  # stale outputs go
     record = json.loads((folder / PLAN_FILE).read_text())
     assert [(g["from_runs"], g["to_runs"]) for g in record["grown"]] == [(16, 40)]
+    # the report's "Reproduce" names the command that started the 16 runs, then the one that grew them
+    history = campaign.manifest["commands"]
+    assert [h["role"] for h in history] == ["started", "grown"]
+    assert history[0]["command"].startswith("python: entryguide.run_campaign(out=") and "resume=" not in history[0]["command"]
+    assert ", runs=40" in history[1]["command"] and "resume=True" in history[1]["command"]
+    assert campaign.manifest["command"] == history[1]["command"]
 
 
 def test_growing_is_refused_where_the_design_would_change_or_shrink(tmp_path, grown):
@@ -76,6 +82,9 @@ def test_a_growth_interrupted_after_its_plan_is_written_resumes_to_the_larger_co
         entryguide.open_campaign(folder).runs
     campaign = entryguide.run_campaign(folder, resume=True, workers=1)  # --out alone completes the 40
     pd.testing.assert_frame_equal(_sorted(campaign.runs), _sorted(default_campaign.runs))
+    assert [h["role"] for h in campaign.manifest["commands"]] == ["started", "grown", "resumed"]
+    assert campaign.manifest["commands"][1]["command"] == ""  # the growth here had no command
+    assert "resume=True" in campaign.manifest["commands"][2]["command"]
 
 
 def test_another_law_flies_on_a_campaigns_draws_paired_with_its_runs(tmp_path, default_campaign):
@@ -102,3 +111,11 @@ def test_from_refuses_what_would_not_be_paired(tmp_path, grown, kwargs, message)
         with entryguide.api.command_line_names():
             entryguide.run_campaign(tmp_path / "new", source=only_hgogl, **kwargs)
     assert not (tmp_path / "new").exists()
+
+
+def test_the_report_of_a_grown_campaign_names_the_command_that_started_it_and_the_one_that_grew_it(grown):
+    folder, campaign = grown
+    text = entryguide.build_report(folder).read_text()
+    started, grew = (h["command"] for h in campaign.manifest["commands"])
+    block = text.split("Reproduce: the campaign was started, then grown by these commands in turn", 1)[1].split("```", 2)[1]
+    assert block.strip().splitlines() == [started, grew]

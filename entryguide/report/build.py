@@ -67,8 +67,12 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
     b.append(Block("p", f"Laws compared: {', '.join(f'`{x}`' for x in laws)}. {mc.runs} paired Monte Carlo runs per law "
                         f"(every law flies the same draws), root seed {mc.seed}, sampling `{mc.sampling}`, "
                         f"fixed-step RK4 with step {setup.numerics.step_s} s. Flown by {describe(manifest)}."))
-    b.append(Block("p", "Reproduce: the campaign was flown by"))
-    b.append(Block("code", manifest.get("command") or "(command not recorded)"))
+    history = manifest.get("commands") or [{"role": "started", "command": manifest.get("command", "")}]
+    said = {"started": "started", "grown": "grown", "resumed": "finished"}
+    b.append(Block("p", "Reproduce: the campaign was flown by" if len(history) == 1 else
+                   "Reproduce: the campaign was " + ", then ".join(said.get(h["role"], h["role"]) for h in history)
+                   + " by these commands in turn (as typed, paths relative to where each ran)"))
+    b.append(Block("code", "\n".join(h["command"] or "(command not recorded)" for h in history)))
     b.append(Block("p", "and flies again from the resolved configuration saved beside this report:"))
     b.append(Block("code", f"entryguide compare-laws --config config.toml --out <new folder>  "
                            f"# laws {' '.join('--law ' + x for x in laws)}"))
