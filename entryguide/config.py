@@ -247,10 +247,12 @@ def check_design(config: Config, field: str, where: str = "") -> None:
         return
 
     d = len(dimensions(config))
-    if saltelli_base(config.montecarlo.runs, d) is None:
-        examples = ", ".join(str(2**k * (d + 2)) for k in (7, 9, 10))
+    runs = config.montecarlo.runs
+    if saltelli_base(runs, d) is None:
+        sizes = [2**k * (d + 2) for k in range(1, 64)]  # N >= 2
+        nearest = [s for s in sizes if s < runs][-1:] + [next(s for s in sizes if s > runs)]
         raise ConfigError(field, f"with sampling = \"saltelli\" over {d} inputs, runs must be N x {d + 2} with N a "
-                          f"power of 2 (e.g. {examples}), got {config.montecarlo.runs}", where)
+                          f"power of 2 (the nearest: {' or '.join(map(str, nearest))}), got {runs}", where)
 
 
 def validate_dispersion(spec_, d, where: str = "") -> None:

@@ -150,8 +150,10 @@ def test_noise_needs_a_sampled_law_and_saltelli_needs_its_design_size():
     with pytest.raises(ConfigError, match="cycle_s > 0"):
         config_from_dict({"sensors": {"drag_noise_ms2": 0.01}})
     config_from_dict({"sensors": {"drag_noise_ms2": 0.01}, "guidance": {"cycle_s": 1.0}})
-    with pytest.raises(ConfigError, match="N x 6 with N a power of 2"):
-        config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 1000}})
+    with pytest.raises(ConfigError, match=r"N x 6 with N a power of 2 \(the nearest: 768 or 1536\), got 1000"):
+        config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 1000}})  # 128 x 6, 256 x 6
+    with pytest.raises(ConfigError, match=r"\(the nearest: 12\), got 5"):  # N = 2 is the smallest design
+        config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 5}})
     assert saltelli_base(768, 4) == 128 and saltelli_base(770, 4) is None
     cfg = config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 192}})
     assert len(sample_draws(cfg)) == 192
