@@ -73,7 +73,8 @@ def claims_blocks(runs: pd.DataFrame, summary: pd.DataFrame, nominal_terminal: d
                       "so no drag-tracking law can reach the paper's spread"))
         items.append(("Table 3's largest downrange errors (21.5 and 26.2 km) with Table 2 as plant factors",
                       "refuted" if beyond else "not refuted",
-                      f"{beyond} draws ({beyond / max(fx['n_draws'], 1) * 100:.1f} %) fall short of 723.32 km by more than "
+                      f"{beyond} draw{'' if beyond == 1 else 's'} ({beyond / max(fx['n_draws'], 1) * 100:.1f} %) "
+                      f"fall{'s' if beyond == 1 else ''} short of 723.32 km by more than "
                       f"{paper_dr:.1f} km even flying full lift up"
                       + (f" (the worst by {-fx['worst_shortfall_km']:.1f} km)" if fx["n_unreachable"] else "")))
     rows = [["Claim", "verdict", "measured"]] + [[c, v, m] for c, v, m in items]
