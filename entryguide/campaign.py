@@ -269,7 +269,8 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
     folder = Path(folder)
     check_output_path(folder, "--out" if create else "campaign folder")
     if folder.exists() and not folder.is_dir():
-        raise CampaignError(f"--out: {folder} is a file, not a folder")
+        raise CampaignError(f"--out: {folder} is a file, not a folder" if create else
+                            f"{folder}: {not_a_folder(folder)}")
     key = os.path.realpath(folder)
     if key in _LOCKS:
         yield
@@ -278,7 +279,7 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
     if create:
         make_folder(folder)
     elif not folder.is_dir():
-        raise CampaignError(f"{folder}: no such campaign folder")
+        raise CampaignError(f"{folder}: {not_a_folder(folder)}")
     path = folder / LOCK_FILE
     try:
         fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -696,13 +697,18 @@ def resume_hint(folder: Path) -> str:
     return f"rebuild it with: entryguide montecarlo --resume --out {folder}"
 
 
+def not_a_folder(folder: Path) -> str:
+    """Why ``folder``, not a folder, holds no campaign: it is missing, or it is a file."""
+    return "a file, not a campaign folder" if folder.exists() else "no such campaign folder"
+
+
 def read_plan(folder: Path, option: str = "") -> tuple[Plan, dict]:
     """The plan stored in ``folder`` and the whole plan record; CampaignError if there is none."""
     folder = Path(folder)
     prefix = f"{option}: " if option else ""
     plan_file = folder / PLAN_FILE
     if not folder.is_dir():
-        raise CampaignError(f"{prefix}{folder}: no such campaign folder")
+        raise CampaignError(f"{prefix}{folder}: {not_a_folder(folder)}")
     if not plan_file.exists():
         raise CampaignError(f"{prefix}{folder} holds no campaign ({PLAN_FILE} missing)")
     record = read_campaign_file(plan_file, "the campaign's plan is lost: fly it again into a new folder")

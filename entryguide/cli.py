@@ -296,6 +296,7 @@ def reference(
         import entryguide
         from entryguide import display
 
+        display.check_out_file(out)
         ref = entryguide.design_reference(config)
         display.write_reference(ref, out)
         typer.echo(f"reference bank {ref.bank_high_deg:.4f} deg at entry -> {ref.bank_low_deg:.4f} deg at V_f; "

@@ -49,6 +49,23 @@ def check_out_folder(out) -> None:
         raise OutputError(errno.ENOTDIR, f"--out: {out} is a file, not a folder")
 
 
+def check_out_file(out) -> None:
+    """``--out`` of `reference` must be a file whose folder exists or can be made: checked before anything
+    is designed (a folder there, or a file where a folder of its path should be, is an OutputError)."""
+    from entryguide.errors import OutputError
+    from entryguide.io import check_output_path
+
+    check_output_path(out)
+    out = Path(out)
+    if out.is_dir():
+        raise OutputError(errno.EISDIR, f"--out: {out} is a folder, not a file")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(errno.ENOTDIR, f"--out: cannot create {out}: {parent} is a file, not a folder")
+            break
+
+
 def matches(flight, stored: dict) -> bool:
     """True when every terminal value of ``flight`` equals the stored one exactly (nan equals nan)."""
     for key in SINGLE_JSON_KEYS:

@@ -325,3 +325,23 @@ def test_laws_listing_fits_the_terminal_and_keeps_every_source_whole():
     assert len(wide) == len(laws) + 1 and wide[0].split() == ["name", "label", "source"]
     assert [line.split()[0] for line in wide[1:]] == [law.name for law in laws]
     assert all(line.rstrip().endswith(law.source) for line, law in zip(wide[1:], laws))
+
+
+def test_a_file_where_a_folder_is_wanted_is_named_as_such(tmp_path):
+    """A plain file given as a campaign folder, or in --out's path, is called a file, not a missing folder;
+    nothing is designed or written."""
+    afile = tmp_path / "file.txt"
+    afile.write_text("x")
+    for args in (["report", str(afile)], ["sensitivity", str(afile)]):
+        r = invoke(*args)
+        assert r.exit_code == 2 and r.output == f"error: {afile}: a file, not a campaign folder\n", args
+    r = invoke("single", "--from", str(afile), "--run", "0")
+    assert r.exit_code == 2 and r.output == f"error: --from: {afile}: a file, not a campaign folder\n"
+    r = invoke("report", str(tmp_path / "nowhere"))
+    assert r.exit_code == 2 and r.output == f"error: {tmp_path / 'nowhere'}: no such campaign folder\n"
+    inside = afile / "ref.parquet"
+    r = invoke("reference", "--out", str(inside))
+    assert r.exit_code == 2 and r.output == f"error: --out: cannot create {inside}: {afile} is a file, not a folder\n"
+    r = invoke("reference", "--out", str(tmp_path))
+    assert r.exit_code == 2 and r.output == f"error: --out: {tmp_path} is a folder, not a file\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
