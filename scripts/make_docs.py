@@ -374,11 +374,13 @@ def figure(f: Flown) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from entryguide.report.figures import law_colors
+
     r = f.runs()
     ok = r[r["status"] == "ok"].sort_values(["law", "run"])
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
     shown = [x for x in ("hgogl", "nussbaum", "apollo", "fnpeg") if x in f.manifest["laws"]]
-    colors = {"nussbaum": "tab:blue", "hgogl": "tab:orange", "apollo": "tab:green", "fnpeg": "tab:red"}
+    colors = law_colors(("nussbaum", "hgogl", "apollo", "fnpeg"))  # the reports' colours of these four laws
     for law in shown:
         x = ok[ok["law"] == law]
         axes[0].scatter(x["downrange_error_km"], x["altitude_error_km"], s=5, alpha=0.5, color=colors[law], label=law)
