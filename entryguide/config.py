@@ -401,6 +401,16 @@ def _resolve_profiles(atmosphere: AtmospherePerturbation, setup, source: str, lo
     return dataclasses.replace(atmosphere, file=str(path), file_sha256=digest)
 
 
+def merged_tables(base: dict, extra: dict) -> dict:
+    """``base`` (a parsed TOML configuration) with ``extra``'s keys set over it, tables merged key by key (a
+    value of ``extra`` replaces base's): an overlay of a configuration file, before it is validated."""
+    out = dict(base)
+    for key, value in extra.items():
+        both = isinstance(value, dict) and isinstance(out.get(key), dict)
+        out[key] = merged_tables(out[key], value) if both else value
+    return out
+
+
 def load_config(path: str | Path | None = None, check_runs: bool = True) -> Config:
     """Load and validate a TOML configuration; ``None`` gives the built-in defaults (``check_runs``: see
     :func:`config_from_dict`)."""

@@ -16,8 +16,8 @@ guidance cycle with the measurements held, for w_o = m w_c.
 
 What each part of configs/flight.toml costs is ``scripts/realism_breakdown.py``.
 
-``--overlay FILE`` adds a TOML file's sections to every config (e.g. ``[apollo] lod_source = "sensed"``;
-the merged file is written to a temporary folder).
+``--overlay FILE`` sets a TOML file's keys over every config (e.g. ``[apollo] lod_source = "sensed"``; a table
+the config has is merged key by key).
 
 Usage:  python scripts/law_figures.py [--law apollo --law fnpeg] [--config default flight] [--runs 1000]
         [--seed 20190425] [--repeat 3] [--eso-radius] [--overlay FILE]
@@ -29,10 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
+from entryguide import Error
 from entryguide import laws as law_registry
 from entryguide.bounds import fly_bounds
 from entryguide.campaign import campaign_inputs, plan_with
-from entryguide.config import load_config
+from entryguide.config import Config, load_config
 from entryguide.simulate import fly_entry, kernel_ms_per_run, terminal_table
 from entryguide.stats import describe
 
@@ -72,7 +73,8 @@ def _row(name: str, values: np.ndarray) -> str:
 
 
 def figures(label: str, path, laws: list[str], runs: int, seed: int, repeat: int) -> None:
-    config = plan_with(load_config(path), runs=runs, seed=seed).config
+    """The figures of ``laws`` on the configuration at ``path`` (or a Config: an overlaid one)."""
+    config = plan_with(path if isinstance(path, Config) else load_config(path), runs=runs, seed=seed).config
     setup, reference, _, inputs = campaign_inputs(config)
     print(f"\n=== {label} ({path or 'built-in defaults = configs/paper.toml'}): {runs} runs, seed {seed}; guidance "
           f"cycle {setup.guidance.cycle_s} s, actuator {setup.actuator.model}, reversals {setup.lateral.reversals}")
@@ -125,20 +127,30 @@ def main() -> None:
         print(f"linearised loop, 1 s cycle with measurements held, spectral radius for w_o = {radii}")
     for name in args.config:
         path = CONFIGS.get(name, name)
-        if args.overlay:
-            path = with_overlay(path, Path(args.overlay))
-        figures(name, path, laws, args.runs, args.seed, args.repeat)
+        try:
+            if args.overlay:
+                path = with_overlay(path, Path(args.overlay))
+            figures(name, path, laws, args.runs, args.seed, args.repeat)
+        except Error as exc:  # a bad file, option or overlay: the package's one-line message, exit 2
+            ap.error(str(exc))
 
 
-def with_overlay(path, overlay: Path) -> Path:
-    """A temporary TOML file: the config at ``path`` (None: the built-in defaults) followed by ``overlay``'s text."""
-    import tempfile
+def with_overlay(path, overlay: Path):
+    """The config at ``path`` (None: the built-in defaults) with ``overlay``'s keys set over it (a table the
+    config has is merged key by key: ``[atmosphere.perturbation] model = "none"`` switches its shape off)."""
+    import tomllib
 
-    text = (Path(path).read_text() + "\n" if path else "") + overlay.read_text()
-    merged = Path(tempfile.mkdtemp(prefix="law_figures_")) / f"{Path(path).stem if path else 'default'}+{overlay.stem}.toml"
-    merged.write_text(text)
-    print(f"(config {path or 'built-in defaults'} with {overlay}: {merged})")
-    return merged
+    from entryguide.config import ConfigError, config_from_dict, merged_tables, read_config_text
+
+    base = tomllib.loads(read_config_text(Path(path))) if path else {}
+    source = f"{path or 'built-in defaults'} with {overlay}"
+    try:
+        text = overlay.read_text()
+        extra = tomllib.loads(text)
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError("--overlay", f"{overlay}: {exc}") from None
+    print(f"(config {source}: {' '.join(text.split())})")
+    return config_from_dict(merged_tables(base, extra), source)
 
 
 if __name__ == "__main__":

@@ -142,3 +142,38 @@ def test_a_fifo_a_device_or_a_folder_answers_at_once(tmp_path):
                            capture_output=True, text=True, timeout=60)
         assert r.returncode == 2, r.stderr
         assert r.stderr == f"error: --config: {target} is {kind}; a configuration is a TOML text file\n"
+
+
+def test_merged_tables_sets_an_overlays_keys_over_a_configuration_table_by_table():
+    from entryguide.config import merged_tables
+
+    base = {"atmosphere": {"perturbation": {"model": "gauss-markov", "sigma_pct": 5.0}}, "sensors": {"x": 1}}
+    extra = {"atmosphere": {"perturbation": {"model": "none"}}, "fnpeg": {"cycle_s": 2.0}, "sensors": 3}
+    assert merged_tables(base, extra) == {"atmosphere": {"perturbation": {"model": "none", "sigma_pct": 5.0}},
+                                          "sensors": 3, "fnpeg": {"cycle_s": 2.0}}
+    assert base["atmosphere"]["perturbation"]["model"] == "gauss-markov"  # the base is not changed
+
+
+def test_the_fnpeg_adaptive_choices_are_valid_overlays_of_mars_realistic():
+    """scripts/fnpeg_adaptive_choices.py's variants: each sets keys the configuration knows, to what it says."""
+    import importlib.util
+    import tomllib
+
+    from entryguide.config import merged_tables, read_config_text
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("fnpeg_adaptive_choices", root / "scripts" / "fnpeg_adaptive_choices.py")
+    choices = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(choices)
+    base = tomllib.loads(read_config_text(root / "configs" / "mars-realistic.toml"))
+    for key, overlay, law, _ in choices.VARIANTS:
+        config = config_from_dict(merged_tables(base, overlay), key)
+        if "atmosphere" in overlay:
+            assert config.atmosphere.model == "none", key
+        if "dispersions" in overlay:
+            assert config.dispersions["scale_height"].sigma_pct == 3.0, key
+        if "fnpeg-adaptive" in overlay:
+            (name, value), = overlay["fnpeg-adaptive"].items()
+            assert getattr(config.setup.laws.fnpeg_adaptive, name) == value, key
+    assert choices.describe_overlay({"a": {"b": {"c": 1, "d": "x"}}, "e": {"f": 2.0}}) == \
+        '`[a.b] c = 1, d = "x"`; `[e] f = 2.0`'
