@@ -24,10 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
+from entryguide.core.laws import fnpeg_adaptive
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "mars-realistic.toml"
 PAGE = ROOT / "docs" / "laws" / "fnpeg-adaptive.md"
 BEGIN, END = "<!-- fnpeg_adaptive_choices: begin -->", "<!-- fnpeg_adaptive_choices: end -->"
+HS_PRIOR_PCT = next(p.default for p in fnpeg_adaptive.PARAMETERS if p.name == "scale_height_sigma_pct")
 NO_SHAPE = {"atmosphere": {"perturbation": {"model": "none"}}}
 HS_3PCT = {**NO_SHAPE, "dispersions": {"scale_height": {"sigma_pct": 3.0, "low_pct": -9.0, "high_pct": 9.0}}}
 #: (key, what is set over the configuration, law, "large" or "small" draws)
@@ -102,9 +105,9 @@ def sentences(s: dict) -> list[str]:
         + ("it assumes a shape that is not there." if s["no shape"]["median"] > s["no shape, fnpeg"]["median"]
            else "it loses nothing there."),
         f"With a 3 % scale-height dispersion and no shape it flies {fig('hs 3 %')} with its default prior "
-        f"({cmp('hs 3 %', 'hs 3 %, fnpeg')} than FNPEG's {fig('hs 3 %, fnpeg')}: the configuration's "
-        f"0.67 % prior holds the identified scale-height trend near zero), and {fig('hs 3 %, prior 3 %')} "
-        f"with a prior of that 3 %.",
+        f"({cmp('hs 3 %', 'hs 3 %, fnpeg')} than FNPEG's {fig('hs 3 %, fnpeg')}: the default "
+        f"`scale_height_sigma_pct` {HS_PRIOR_PCT:g} % holds the trend it identifies near zero), and "
+        f"{fig('hs 3 %, prior 3 %')} with a prior of that 3 %.",
     ]
 
 
