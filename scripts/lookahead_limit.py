@@ -135,7 +135,6 @@ def fly(setup, reference, inputs, law: str, changes: dict | None = None, oracle_
     from entryguide import laws as law_registry
     from entryguide.dispersions import run_parameters
     from entryguide.model import initial_state, parameter_vector
-    from entryguide.reference import reference_final_bank_deg
     from entryguide.simulate import law_parameters
 
     packed = "fnpeg-adaptive" if oracle_m else law
@@ -185,7 +184,7 @@ def main() -> None:
     from entryguide.config import load_config
     from entryguide.model import AtmospherePerturbation
     from entryguide.reference import reference_final_bank_deg
-    from entryguide.simulate import law_parameters
+    from entryguide.simulate import law_parameters, terminal_table
 
     try:
         config = plan_with(load_config(args.config), runs=args.runs, seed=args.seed).config
@@ -204,8 +203,11 @@ def main() -> None:
     setup, reference, _, inputs = campaign_inputs(config)
     correlation_m = config.atmosphere.correlation_km * 1e3
     rows = {}
+    sensed = {}  # |downrange error| of each draw, km, for the paired comparison
     for law in ("fnpeg", "fnpeg-adaptive"):
-        rows[f"`{law}`: what it has sensed"] = stats(fly(setup, reference, inputs, law), setup)
+        out = fly(setup, reference, inputs, law)
+        rows[f"`{law}`: what it has sensed"] = stats(out, setup)
+        sensed[law] = np.abs(np.asarray(terminal_table(setup, out)["downrange_error_km"]))
     for bank in args.bank_final:
         rows[f"`fnpeg-adaptive`, `bank_final_deg` {bank:g}"] = stats(
             fly(setup, reference, inputs, "fnpeg-adaptive", {"bank_final_deg": bank}), setup)
@@ -235,6 +237,9 @@ def main() -> None:
         lines.append(f"| {what} | {s['median']:.3f} | {s['p90']:.3f} | {s['p99']:.3f} | {s['max']:.3f} | "
                      f"{s['mean']:+.3f} | {s['ok']} / {s['n']} | {s['h_final']:.2f} km | {s['box']:.0%} |")
     adaptive = rows["`fnpeg-adaptive`: what it has sensed"]
+    gain = sensed["fnpeg-adaptive"] - sensed["fnpeg"]
+    lines += ["", f"Paired, `fnpeg-adaptive` misses by less than `fnpeg` on {np.mean(gain < 0):.0%} of the draws "
+              f"(by more on {np.mean(gain > 0):.0%}; median difference of |downrange error| {np.median(gain):+.3f} km)."]
     if 0.0 in oracle:
         perfect = oracle[0.0]
         lines += ["", f"A perfect identification of everything but the air below the vehicle flies median "
