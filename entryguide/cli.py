@@ -100,6 +100,28 @@ def _root(version: bool = typer.Option(False, "--version", callback=_print_versi
     """Monte Carlo campaigns for drag-tracking entry guidance (Yan, He & Wei)."""
 
 
+def _number(kind: type):
+    """A number option's parser: the text as an int (for an integer option) or a float when it is one, else
+    the text itself, which the API then refuses naming the option and its allowed range (``--runs abc``:
+    ``--runs (montecarlo.runs): must be an integer in [1, 1e+07] runs, got 'abc'``)."""
+    casts = (int, float) if kind is int else (float,)
+
+    def parse(value):
+        if not isinstance(value, str):
+            return value
+        for cast in casts:
+            try:
+                return cast(value)
+            except ValueError:
+                pass
+        return value
+
+    parse.__name__ = kind.__name__
+    return parse
+
+
+INT, FLOAT = _number(int), _number(float)
+
 ConfigOpt = typer.Option(None, "--config", metavar="FILE",
                          help="TOML file overlaying the built-in defaults (= configs/paper.toml).")
 DebugOpt = typer.Option(False, "--debug", help="Show tracebacks.")
@@ -108,22 +130,22 @@ ProgressOpt = typer.Option(True, "--progress/--no-progress", show_default=False,
 CampaignLawOpt = typer.Option(None, "--law", metavar="LAW", help="Law to fly, a name listed by `entryguide laws`; "
                               "repeat for several, or `all` (default: montecarlo.laws of the config, nussbaum and "
                               "hgogl).")
-RunsOpt = typer.Option(None, "--runs", metavar="N", help="Runs per law (default: montecarlo.runs, 1000).")
-SeedOpt = typer.Option(None, "--seed", metavar="N", help="Root seed (default: montecarlo.seed).")
-WorkersOpt = typer.Option(None, "--workers", metavar="N", help="Worker processes: 1 to 4 per usable CPU core "
+RunsOpt = typer.Option(None, "--runs", metavar="N", parser=INT, help="Runs per law (default: montecarlo.runs, 1000).")
+SeedOpt = typer.Option(None, "--seed", metavar="N", parser=INT, help="Root seed (default: montecarlo.seed).")
+WorkersOpt = typer.Option(None, "--workers", metavar="N", parser=INT, help="Worker processes: 1 to 4 per usable CPU core "
                           "(default: one per usable core).")
 BackendOpt = typer.Option("local", "--backend", metavar="NAME", show_default=False, help="Where the runs fly: local (worker processes, "
                           "the default) or dask (a Dask cluster: the one at --scheduler, else a local one of --workers "
                           "processes; needs pip install \"entryguide[dask]\"). Results do not depend on it.")
 SchedulerOpt = typer.Option(None, "--scheduler", metavar="ADDRESS", help="With --backend dask: the address of a "
                             "running Dask scheduler, tcp://HOST:PORT or tls://HOST:PORT, e.g. tcp://10.0.0.5:8786.")
-SchedulerTimeoutOpt = typer.Option(None, "--scheduler-timeout", metavar="S", help="With --scheduler: seconds in "
+SchedulerTimeoutOpt = typer.Option(None, "--scheduler-timeout", metavar="S", parser=FLOAT, help="With --scheduler: seconds in "
                                    "(0, 600] the scheduler has to answer (default: 10).")
 
 
 def _factor(name: str):
     label = {"cl": "C_L", "cd": "C_D"}.get(name, name)
-    return typer.Option(None, f"--{name}-factor", metavar="X", help=f"Plant {label} factor in [0.01, 100] "
+    return typer.Option(None, f"--{name}-factor", metavar="X", parser=FLOAT, help=f"Plant {label} factor in [0.01, 100] "
                         "(default: 1).")
 
 
@@ -132,7 +154,7 @@ def single(
     law: Optional[str] = typer.Option(None, "--law", metavar="LAW", help="Guidance law, a name listed by "
                                       "`entryguide laws` (default: nussbaum; with --from, the campaign's first law)."),
     config: Optional[Path] = ConfigOpt,
-    bank_deg: Optional[float] = typer.Option(None, "--bank-deg", metavar="DEG", help="With --law open-loop: a "
+    bank_deg: Optional[float] = typer.Option(None, "--bank-deg", metavar="DEG", parser=FLOAT, help="With --law open-loop: a "
                                              "constant bank in [0, 180] deg (default: the reference bank history)."),
     mass_factor: Optional[float] = _factor("mass"),
     density_factor: Optional[float] = _factor("density"),
@@ -143,7 +165,7 @@ def single(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the report."),
     from_dir: Optional[Path] = typer.Option(None, "--from", metavar="DIR", help="Campaign folder: re-fly one of "
                                             "its runs."),
-    run: Optional[int] = typer.Option(None, "--run", metavar="N", help="With --from: the run index to re-fly."),
+    run: Optional[int] = typer.Option(None, "--run", metavar="N", parser=INT, help="With --from: the run index to re-fly."),
     debug: bool = DebugOpt,
 ):
     """Fly one entry and print its terminal report."""

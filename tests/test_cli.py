@@ -195,7 +195,10 @@ def test_help_reads_cleanly_at_80_columns():
     [
         (["single", "--law", "foo"], "error: --law: unknown law 'foo'; allowed: "),  # the names: below
         (["montecarlo", "--law", "open-loopp"], "error: --law: unknown law 'open-loopp' (did you mean 'open-loop'?); allowed: "),
-        (["montecarlo", "--runs", "1e3"], "error: Invalid value for '--runs'"),
+        (["montecarlo", "--runs", "1e3"], "error: --runs (montecarlo.runs): must be an integer in [1, 1e+07] runs, got 1000.0"),
+        (["montecarlo", "--runs", "abc"], "error: --runs (montecarlo.runs): must be an integer in [1, 1e+07] runs, got 'abc'"),
+        (["compare-laws", "--workers", "two"], "error: --workers: must be in [1, "),
+        (["single", "--cd-factor", "x"], "error: --cd-factor: must be a number in [0.01, 100], got 'x'"),
         (["montecarlo", "--bogus"], "error: No such option: --bogus"),
         (["single", "--json", "true"], "error: Got unexpected extra argument"),
         (["report"], "error: Missing argument"),
