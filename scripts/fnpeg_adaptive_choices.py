@@ -29,7 +29,6 @@ from entryguide.core.laws import fnpeg_adaptive
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "mars-realistic.toml"
 PAGE = ROOT / "docs" / "laws" / "fnpeg-adaptive.md"
-BEGIN, END = "<!-- fnpeg_adaptive_choices: begin -->", "<!-- fnpeg_adaptive_choices: end -->"
 HS_PRIOR_PCT = next(p.default for p in fnpeg_adaptive.PARAMETERS if p.name == "scale_height_sigma_pct")
 NO_SHAPE = {"atmosphere": {"perturbation": {"model": "none"}}}
 HS_3PCT = {**NO_SHAPE, "dispersions": {"scale_height": {"sigma_pct": 3.0, "low_pct": -9.0, "high_pct": 9.0}}}
@@ -145,12 +144,9 @@ def main() -> None:
     table = "\n".join(lines)
     print(table)
     if args.write:
-        text = PAGE.read_text()
-        if BEGIN not in text or END not in text:
-            sys.exit(f"fnpeg_adaptive_choices.py: {PAGE}: the markers {BEGIN} / {END} are missing")
-        head, rest = text.split(BEGIN, 1)
-        PAGE.write_text(head + BEGIN + "\n" + table + "\n" + END + rest.split(END, 1)[1])
-        print(f"written into {PAGE.relative_to(ROOT)}", file=sys.stderr)
+        from docblock import write_block  # scripts/docblock.py, beside this script
+
+        write_block(PAGE, "fnpeg_adaptive_choices", table)
 
 
 if __name__ == "__main__":

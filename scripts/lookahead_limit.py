@@ -62,7 +62,6 @@ ROOT = Path(__file__).resolve().parents[1]
 # functions on their module, here __main__ or an importer's name); fnpeg's code run again is cached
 njit = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy")
 PAGE = ROOT / "docs" / "laws" / "fnpeg-adaptive.md"
-BEGIN, END = "<!-- lookahead_limit: begin -->", "<!-- lookahead_limit: end -->"
 GOAL_MEDIAN_KM, GOAL_P99_KM = 0.05, 0.5  # issue 22's goal for |downrange error| on mars-realistic.toml
 P_LOOKAHEAD = fnpeg_adaptive.P_HS_SIGMA + 1  # the slot after fnpeg-adaptive's parameters (free in the law block)
 assert P_LOOKAHEAD < ly.P_LAW0 + ly.N_LAW_PARAM
@@ -282,12 +281,9 @@ def main() -> None:
     table = "\n".join(lines)
     print(table)
     if args.write:
-        text = PAGE.read_text()
-        if BEGIN not in text or END not in text:
-            sys.exit(f"lookahead_limit.py: {PAGE}: the markers {BEGIN} / {END} are missing")
-        head, rest = text.split(BEGIN, 1)
-        PAGE.write_text(head + BEGIN + "\n" + table + "\n" + END + rest.split(END, 1)[1])
-        print(f"written into {PAGE.relative_to(ROOT)}", file=sys.stderr)
+        from docblock import write_block  # scripts/docblock.py, beside this script
+
+        write_block(PAGE, "lookahead_limit", table)
 
 
 if __name__ == "__main__":

@@ -287,3 +287,20 @@ def test_readme_is_short_and_keeps_the_ci_blocks():
         i = lines.index(marker)
         assert lines[i + 1] == "```bash" and lines[i + 3] == "```", f"the block after {marker} moved"
     assert "pip install . && entryguide compare-laws" in text
+
+
+def test_a_generated_block_is_replaced_and_the_rest_of_the_page_kept(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docblock", ROOT / "scripts" / "docblock.py")
+    docblock = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(docblock)
+    page = tmp_path / "page.md"
+    page.write_text("head\n<!-- t: begin -->\nold\n<!-- t: end -->\ntail\n")
+    docblock.write_block(page, "t", "new | 1")
+    assert page.read_text() == "head\n<!-- t: begin -->\nnew | 1\n<!-- t: end -->\ntail\n"
+    with pytest.raises(SystemExit, match="the markers"):
+        docblock.write_block(page, "other", "x")
+    fnpeg_adaptive = (DOCS / "laws" / "fnpeg-adaptive.md").read_text()
+    for name in ("lookahead_limit", "fnpeg_adaptive_choices"):  # the scripts that write into that page
+        assert all(m in fnpeg_adaptive for m in docblock.markers(name)), name
