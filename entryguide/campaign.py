@@ -546,9 +546,10 @@ def _run_campaign(plan: Plan, folder: Path, choice: backends.BackendChoice, resu
 
 
 def command_history(folder: Path, command: str) -> list[dict]:
-    """The invocations that flew into ``folder``, in order: the one that started it, each that grew it,
-    and ``command`` (the one finishing it) when it is another, a resume; ``{"role", "command"}`` each,
-    a command as typed (its paths relative to where it ran; "" where none was recorded)."""
+    """The invocations that make the campaign in ``folder``, in order: the one that started it, each that
+    grew it, and ``command`` (the one finishing it) when it is another, a resume (resumes interrupted in
+    between are not listed: resuming changes no result); ``{"role", "command"}`` each, a command as
+    typed (its paths relative to where it ran; "" where none was recorded)."""
     _, record = read_plan(folder)
     history = [{"role": "started", "command": record.get("command", "")}]
     history += [{"role": "grown", "command": g.get("command", "")} for g in record.get("grown", [])]

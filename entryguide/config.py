@@ -249,8 +249,9 @@ def check_design(config: Config, field: str, where: str = "") -> None:
     d = len(dimensions(config))
     runs = config.montecarlo.runs
     if saltelli_base(runs, d) is None:
-        sizes = [2**k * (d + 2) for k in range(1, 64)]  # N >= 2
-        nearest = [s for s in sizes if s < runs][-1:] + [next(s for s in sizes if s > runs)]
+        most = next(f for f in dataclasses.fields(MonteCarlo) if f.name == "runs").metadata["hi"]
+        sizes = [2**k * (d + 2) for k in range(1, 64) if 2**k * (d + 2) <= most]  # N >= 2, within montecarlo.runs
+        nearest = [s for s in sizes if s < runs][-1:] + [s for s in sizes if s > runs][:1]
         raise ConfigError(field, f"with sampling = \"saltelli\" over {d} inputs, runs must be N x {d + 2} with N a "
                           f"power of 2 (the nearest: {' or '.join(map(str, nearest))}), got {runs}", where)
 
@@ -411,11 +412,14 @@ def merged_tables(base: dict, extra: dict) -> dict:
     return out
 
 
-def load_config(path: str | Path | None = None, check_runs: bool = True) -> Config:
+def load_config(path: str | Path | None = None, check_runs: bool = True, overlay: dict | None = None) -> Config:
     """Load and validate a TOML configuration; ``None`` gives the built-in defaults (``check_runs``: see
-    :func:`config_from_dict`)."""
-    if path is None:
+    :func:`config_from_dict`); ``overlay``: keys set over the file's before it is validated
+    (:func:`merged_tables`; its relative file names still resolve against the file's folder)."""
+    if path is None and not overlay:
         return Config()
+    if path is None:
+        return config_from_dict(overlay, "built-in defaults with an overlay", None, check_runs)
     p = Path(path)
     text = read_config_text(p)
     try:
@@ -424,6 +428,8 @@ def load_config(path: str | Path | None = None, check_runs: bool = True) -> Conf
         raise ConfigError("--config", f"{p} is not valid TOML: {exc}") from None
     except RecursionError:
         raise ConfigError("--config", f"{p} nests tables or arrays too deeply for a configuration") from None
+    if overlay:  # the file's line numbers no longer locate every key
+        return config_from_dict(merged_tables(data, overlay), str(p), None, check_runs)
     return config_from_dict(data, str(p), text, check_runs)
 
 

@@ -17,12 +17,13 @@ SINGLE_JSON_KEYS = (
 
 def laws_table(laws, width: int | None = None) -> str:
     """The `entryguide laws` listing of :func:`entryguide.list_laws`: a row per law when the rows fit in
-    ``width`` characters (default: the terminal's, ``COLUMNS`` when set), else the label beside the
+    ``width`` characters (default: ``COLUMNS`` when set, else the terminal's; unbounded when the output
+    is no terminal, so that ``entryguide laws | grep`` gets whole rows), else the label beside the
     name and the source wrapped under it."""
     import shutil
     import textwrap
 
-    width = width or shutil.get_terminal_size().columns
+    width = width or shutil.get_terminal_size(fallback=(10**6, 24)).columns
     rows = [(law.name, law.label, law.source) for law in laws]
     w0 = max(len("name"), *(len(r[0]) for r in rows))
     w1 = max(len("label"), *(len(r[1]) for r in rows))

@@ -5,7 +5,7 @@ docs/laws/fnpeg-adaptive.md says how its parameters were chosen, on seed 7 of
 none, other correlation lengths, a bank at e_f that centres the miss, and what the law costs where its
 assumed shape is absent (no Gauss-Markov shape; a 3 % scale-height dispersion, with the law's default
 scale-height prior and with a prior of that 3 %).  Each variant is the configuration with a few keys
-set over it (``entryguide.config.merged_tables``), flown in-process on its campaign's draws without the
+set over it (``entryguide.config.load_config``'s overlay), flown in-process on its campaign's draws without the
 bound flights; on these configurations every draw is within reach, so |downrange error| is the
 excess over the bound.  Prints |downrange error| statistics (km), the mean miss, the median altitude
 at V_f and the share of draws in the deploy box; ``--write`` puts the table, headed by its command,
@@ -19,17 +19,14 @@ import argparse
 import datetime as dt
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
-
-import numpy as np
 
 from entryguide.core.laws import fnpeg_adaptive
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "mars-realistic.toml"
 PAGE = ROOT / "docs" / "laws" / "fnpeg-adaptive.md"
-HS_PRIOR_PCT = next(p.default for p in fnpeg_adaptive.PARAMETERS if p.name == "scale_height_sigma_pct")
+DEFAULT = {p.name: p.default for p in fnpeg_adaptive.PARAMETERS}  # the law's defaults the sentences name
 NO_SHAPE = {"atmosphere": {"perturbation": {"model": "none"}}}
 HS_3PCT = {**NO_SHAPE, "dispersions": {"scale_height": {"sigma_pct": 3.0, "low_pct": -9.0, "high_pct": 9.0}}}
 #: (key, what is set over the configuration, law, "large" or "small" draws)
@@ -60,23 +57,28 @@ def describe_overlay(overlay: dict) -> str:
     return "; ".join(f"`[{path}] {', '.join(items)}`" for path, items in tables.items()) or "-"
 
 
-def fly_variant(base: dict, overlay: dict, law: str, runs: int, seed: int) -> dict:
-    """|downrange error| statistics (km) of ``law`` on ``runs`` draws of the base configuration with
-    ``overlay`` set over it; the mean miss, the median altitude at V_f (km), the deploy-box share."""
+def fly_variant(overlay: dict, law: str, runs: int, seed: int) -> dict:
+    """|downrange error| statistics (km) of ``law`` on ``runs`` draws of the configuration with ``overlay``
+    set over it (scripts/lookahead_limit.py's statistics: the mean miss, the median altitude at V_f, the
+    deploy-box share)."""
     from entryguide.campaign import campaign_inputs, plan_with
-    from entryguide.config import config_from_dict, merged_tables
-    from entryguide.simulate import fly_many, terminal_table
+    from entryguide.config import load_config
+    from entryguide.simulate import fly_many
 
-    config = plan_with(config_from_dict(merged_tables(base, overlay), f"{CONFIG.name} + {overlay}"),
-                       runs=runs, seed=seed).config
+    from lookahead_limit import stats  # beside this script
+
+    config = plan_with(load_config(CONFIG, overlay=overlay), runs=runs, seed=seed).config
     setup, reference, _, inputs = campaign_inputs(config)
     out, _, _ = fly_many(setup, law, inputs.draws, reference, model=inputs.model)
-    table = terminal_table(setup, out, law)
-    error = np.asarray(table["downrange_error_km"])
-    miss = np.abs(error)
-    return dict(median=np.median(miss), p90=np.percentile(miss, 90), p99=np.percentile(miss, 99),
-                mean=float(np.mean(error)), ok=int(np.sum(table["status"] == "ok")), n=len(miss),
-                h_final=float(np.median(table["h_final_km"])), box=float(np.mean(table["in_deploy_box"])))
+    return stats(out, setup)
+
+
+def verdict(a: dict, b: dict) -> str:
+    """``a`` against ``b`` in median and p99 of |downrange error|: better, worse, or which where."""
+    median, p99 = a["median"] < b["median"], a["p99"] < b["p99"]
+    if median == p99:
+        return "better" if median else "worse"
+    return f"{'better' if median else 'worse'} in median, {'better' if p99 else 'worse'} at p99"
 
 
 def sentences(s: dict) -> list[str]:
@@ -84,29 +86,28 @@ def sentences(s: dict) -> list[str]:
     def fig(key):
         return f"{s[key]['median']:.3f} / {s[key]['p90']:.3f} / {s[key]['p99']:.3f} km"
 
-    def cmp(a, b):
-        return "better" if s[a]["median"] < s[b]["median"] else "worse"
-
-    d = s["default"]
+    d, b65 = s["default"], s["bank 65"]
+    hs_default = verdict(s["hs 3 %"], s["hs 3 %, fnpeg"])
     return [
         f"On these draws this law flies median / p90 / p99 {fig('default')}, FNPEG {fig('fnpeg')}.",
-        f"`filter_beta` 0.8 (FNPEG's fading memory) flies {fig('beta 0.8')}: {cmp('beta 0.8', 'default')} than "
-        f"the default 0 in median.",
+        f"`filter_beta` 0.8 (FNPEG's fading memory) flies {fig('beta 0.8')}: "
+        f"{verdict(s['beta 0.8'], d)} than the default {DEFAULT['filter_beta']:g}.",
         f"`correlation_km` 5 and 20 fly median {s['correlation 5']['median']:.3f} and "
         f"{s['correlation 20']['median']:.3f} km (p99 {s['correlation 5']['p99']:.3f} and "
         f"{s['correlation 20']['p99']:.3f} km) against {d['median']:.3f} km (p99 {d['p99']:.3f} km) at the "
-        f"configuration's 10 km.",
-        f"`bank_final_deg` 65 gives a mean miss of {s['bank 65']['mean']:+.3f} km instead of {d['mean']:+.3f} km "
-        f"and median {s['bank 65']['median']:.3f} km, but reaches V_f at {s['bank 65']['h_final']:.2f} km instead of "
-        f"{d['h_final']:.2f} km, in the deploy box on {s['bank 65']['box']:.0%} of the draws instead of "
-        f"{d['box']:.0%}.",
+        f"default {DEFAULT['correlation_km']:g} km.",
+        f"`bank_final_deg` 65 gives a mean miss of {b65['mean']:+.3f} km instead of {d['mean']:+.3f} km and "
+        f"median {b65['median']:.3f} km; it reaches V_f at {b65['h_final']:.2f} km instead of {d['h_final']:.2f} km, "
+        f"in the deploy box on {b65['box']:.0%} of the draws instead of {d['box']:.0%}.",
         f"Without the density shape this law flies {fig('no shape')} against FNPEG's {fig('no shape, fnpeg')}: "
-        + ("it assumes a shape that is not there." if s["no shape"]["median"] > s["no shape, fnpeg"]["median"]
-           else "it loses nothing there."),
+        + (f"{verdict(s['no shape'], s['no shape, fnpeg'])}; it assumes a shape that is not there."
+           if verdict(s["no shape"], s["no shape, fnpeg"]) != "better" else "it loses nothing there."),
         f"With a 3 % scale-height dispersion and no shape it flies {fig('hs 3 %')} with its default prior "
-        f"({cmp('hs 3 %', 'hs 3 %, fnpeg')} than FNPEG's {fig('hs 3 %, fnpeg')}: the default "
-        f"`scale_height_sigma_pct` {HS_PRIOR_PCT:g} % holds the trend it identifies near zero), and "
-        f"{fig('hs 3 %, prior 3 %')} with a prior of that 3 %.",
+        f"(`scale_height_sigma_pct` {DEFAULT['scale_height_sigma_pct']:g} %; {hs_default} than FNPEG's "
+        f"{fig('hs 3 %, fnpeg')}"
+        + (": the prior holds the trend it identifies near zero" if hs_default != "better" else "")
+        + f"), and {fig('hs 3 %, prior 3 %')} with a prior of that 3 % "
+        f"({verdict(s['hs 3 %, prior 3 %'], s['hs 3 %, fnpeg'])} than FNPEG).",
     ]
 
 
@@ -118,14 +119,13 @@ def main() -> None:
     ap.add_argument("--write", action="store_true", help="put the table into docs/laws/fnpeg-adaptive.md")
     args = ap.parse_args()
     from entryguide import Error
-    from entryguide.config import read_config_text
 
-    base = tomllib.loads(read_config_text(CONFIG))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))  # lookahead_limit and docblock, beside this script
     results = {}
     try:
         for key, overlay, law, size in VARIANTS:
             runs = args.runs if size == "large" else args.small_runs
-            results[key] = fly_variant(base, overlay, law, runs, args.seed) | {"law": law, "overlay": overlay}
+            results[key] = fly_variant(overlay, law, runs, args.seed) | {"law": law, "overlay": overlay}
             print(f"  {key}: {law}, {runs} draws, median {results[key]['median']:.3f} km", file=sys.stderr)
     except Error as exc:  # --runs or --seed out of range: the package's one-line message
         ap.error(str(exc))
@@ -144,7 +144,7 @@ def main() -> None:
     table = "\n".join(lines)
     print(table)
     if args.write:
-        from docblock import write_block  # scripts/docblock.py, beside this script
+        from docblock import write_block  # scripts/docblock.py, on the path above
 
         write_block(PAGE, "fnpeg_adaptive_choices", table)
 

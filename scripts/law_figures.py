@@ -76,7 +76,9 @@ def figures(label: str, path, laws: list[str], runs: int, seed: int, repeat: int
     """The figures of ``laws`` on the configuration at ``path`` (or a Config: an overlaid one)."""
     config = plan_with(path if isinstance(path, Config) else load_config(path), runs=runs, seed=seed).config
     setup, reference, _, inputs = campaign_inputs(config)
-    print(f"\n=== {label} ({path or 'built-in defaults = configs/paper.toml'}): {runs} runs, seed {seed}; guidance "
+    where = (config.source + " with --overlay" if isinstance(path, Config) else path) or \
+        "built-in defaults = configs/paper.toml"
+    print(f"\n=== {label} ({where}): {runs} runs, seed {seed}; guidance "
           f"cycle {setup.guidance.cycle_s} s, actuator {setup.actuator.model}, reversals {setup.lateral.reversals}")
     cols = fly_bounds(setup, reference, inputs)  # the campaigns' per-draw bounds
     bound = np.asarray(cols["downrange_bound_km"])
@@ -114,7 +116,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=20190425)
     ap.add_argument("--repeat", type=int, default=3, help="timing passes (the minimum is reported)")
     ap.add_argument("--eso-radius", action="store_true", help="print the ESO's sampled-loop spectral radii")
-    ap.add_argument("--overlay", default=None, help="a TOML file whose sections are added to every config")
+    ap.add_argument("--overlay", default=None, help="a TOML file whose keys are set over every config (tables merged key by key)")
     args = ap.parse_args()
     laws = args.law or [*law_registry.DEFAULT_LAWS, "apollo", "fnpeg", "state-feedback", "eso"]
     if args.eso_radius:
@@ -140,17 +142,15 @@ def with_overlay(path, overlay: Path):
     config has is merged key by key: ``[atmosphere.perturbation] model = "none"`` switches its shape off)."""
     import tomllib
 
-    from entryguide.config import ConfigError, config_from_dict, merged_tables, read_config_text
+    from entryguide.config import ConfigError
 
-    base = tomllib.loads(read_config_text(Path(path))) if path else {}
-    source = f"{path or 'built-in defaults'} with {overlay}"
     try:
         text = overlay.read_text()
         extra = tomllib.loads(text)
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError("--overlay", f"{overlay}: {exc}") from None
-    print(f"(config {source}: {' '.join(text.split())})")
-    return config_from_dict(merged_tables(base, extra), source)
+    print(f"(config {path or 'built-in defaults'} with {overlay}: {' '.join(text.split())})")
+    return load_config(path, overlay=extra)
 
 
 if __name__ == "__main__":

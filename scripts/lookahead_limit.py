@@ -165,6 +165,27 @@ def stats(out, setup) -> dict:
                 box=float(np.mean(table["in_deploy_box"])))
 
 
+def family_sentence(shaped: dict, default: dict, default_deg: float) -> str:
+    """What the perfect identification reaches over the profiles flown: ``shaped`` the statistics for each
+    other ``bank_final_deg`` (deg), ``default`` those at the law's ``default_deg``; against issue 22's goal."""
+    family = {**shaped, "default": default}
+
+    def name(b):
+        return f"{default_deg:.1f} deg (the default)" if b == "default" else f"{b:g} deg"
+
+    best_median = min(family, key=lambda b: family[b]["median"])
+    best_p99 = min(family, key=lambda b: family[b]["p99"])
+    met = [b for b, s in family.items() if s["median"] <= GOAL_MEDIAN_KM and s["p99"] <= GOAL_P99_KM]
+    goal = f"the goal (median <= {GOAL_MEDIAN_KM} km, p99 <= {GOAL_P99_KM} km)"
+    b = family[best_median]
+    return (f"The perfect identification on every profile flown here (`bank_final_deg` "
+            f"{', '.join(name(b) for b in family)}): its smallest median is {b['median']:.3f} km (`bank_final_deg` "
+            f"{name(best_median)}: p99 {b['p99']:.3f} km, V_f reached at {b['h_final']:.2f} km, {b['box']:.0%} in the "
+            f"deploy box), its smallest p99 {family[best_p99]['p99']:.3f} km (`bank_final_deg` {name(best_p99)}); "
+            + (f"{goal} is met with `bank_final_deg` {', '.join(name(b) for b in met)}." if met else
+               f"none of these profiles meets {goal} even with a perfect identification."))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default=str(ROOT / "configs" / "mars-realistic.toml"),
@@ -195,7 +216,7 @@ def main() -> None:
             ap.error(f"--bank-final: must be in [{bank_range.lo:g}, {bank_range.hi:g}] deg, got {bank:g}")
     for depth in args.lookahead:
         if not depth >= 0.0:
-            ap.error(f"--lookahead: must be in [0, inf) km, got {depth:g}")
+            ap.error(f"--lookahead: must be in [0, inf] km, got {depth:g}")
     if config.atmosphere.model != "gauss-markov":
         ap.error(f"--config {args.config}: [atmosphere.perturbation] model must be gauss-markov (the oracle's "
                  f"conditional mean is that shape's), got {config.atmosphere.model!r}")
@@ -257,23 +278,13 @@ def main() -> None:
                   f"({'better' if b['median'] < adaptive['median'] else 'worse'}), p99 {b['p99']:.3f} km "
                   f"({'better' if b['p99'] < adaptive['p99'] else 'worse'}), V_f reached at {b['h_final']:.2f} km "
                   f"instead of {adaptive['h_final']:.2f} km, {b['box']:.0%} of the draws in the deploy box "
-                  f"instead of {adaptive['box']:.0%}."]
+                  f"instead of {adaptive['box']:.0%}"
+                  + (f"; {b['n'] - b['ok']} of its {b['n']} runs end otherwise than ok (their miss is counted "
+                     f"where they ended)." if b["ok"] < b["n"] else ".")]
     if shaped and 0.0 in oracle:
-        family = {**shaped, "default": oracle[0.0]}
-        default_deg = law_parameters(setup, "fnpeg-adaptive").bank_final_deg or reference_final_bank_deg(setup)
-        name = lambda b: f"{default_deg:.1f} deg (the default)" if b == "default" else f"{b:g} deg"  # noqa: E731
-        best_median = min(family, key=lambda b: family[b]["median"])
-        best_p99 = min(family, key=lambda b: family[b]["p99"])
-        met = [b for b, s in family.items() if s["median"] <= GOAL_MEDIAN_KM and s["p99"] <= GOAL_P99_KM]
-        lines += ["", f"The perfect identification on every profile flown here (`bank_final_deg` "
-                  f"{', '.join(name(b) for b in family)}): its smallest median is {family[best_median]['median']:.3f} km "
-                  f"(`bank_final_deg` {name(best_median)}: p99 {family[best_median]['p99']:.3f} km, V_f reached at "
-                  f"{family[best_median]['h_final']:.2f} km, {family[best_median]['box']:.0%} in the deploy box), its "
-                  f"smallest p99 {family[best_p99]['p99']:.3f} km (`bank_final_deg` {name(best_p99)}); "
-                  + (f"the goal (median <= {GOAL_MEDIAN_KM} km, p99 <= {GOAL_P99_KM} km) is met with "
-                     f"`bank_final_deg` {', '.join(name(b) for b in met)}." if met else
-                     f"none of these profiles meets the goal (median <= {GOAL_MEDIAN_KM} km, p99 <= {GOAL_P99_KM} km) "
-                     f"even with a perfect identification.")]
+        default_deg = law_parameters(setup, "fnpeg-adaptive").bank_final_deg
+        lines += ["", family_sentence(shaped, oracle[0.0],
+                                      reference_final_bank_deg(setup) if default_deg is None else default_deg)]
     seen = [d for d in sorted(oracle) if 0.0 < d < 100.0]
     if seen:
         lines += ["", "Seeing the air below the vehicle: " + "; ".join(
@@ -281,6 +292,7 @@ def main() -> None:
     table = "\n".join(lines)
     print(table)
     if args.write:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
         from docblock import write_block  # scripts/docblock.py, beside this script
 
         write_block(PAGE, "lookahead_limit", table)

@@ -83,8 +83,28 @@ def test_a_growth_interrupted_after_its_plan_is_written_resumes_to_the_larger_co
     campaign = entryguide.run_campaign(folder, resume=True, workers=1)  # --out alone completes the 40
     pd.testing.assert_frame_equal(_sorted(campaign.runs), _sorted(default_campaign.runs))
     assert [h["role"] for h in campaign.manifest["commands"]] == ["started", "grown", "resumed"]
-    assert campaign.manifest["commands"][1]["command"] == ""  # the growth here had no command
     assert "resume=True" in campaign.manifest["commands"][2]["command"]
+
+
+def test_a_campaign_stopped_before_it_flew_and_resumed_names_both_commands(tmp_path):
+    """Started by one command, stopped once it owned its folder, finished by a resume: the manifest lists the
+    command that started it, then the resume (the report's Reproduce)."""
+    from entryguide import campaign as cp
+
+    folder = tmp_path / "c"
+    plan = plan_with(_config(10, laws=["hgogl"]))
+
+    def stop(_):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cp.run_campaign(plan, folder, workers=1, progress=False, command="entryguide montecarlo --runs 10", on_start=stop)
+    assert json.loads((folder / PLAN_FILE).read_text())["command"] == "entryguide montecarlo --runs 10"
+    done = cp.run_campaign(plan, folder, workers=1, progress=False, resume=True,
+                           command="entryguide montecarlo --resume --out c")
+    assert done.manifest["commands"] == [{"role": "started", "command": "entryguide montecarlo --runs 10"},
+                                         {"role": "resumed", "command": "entryguide montecarlo --resume --out c"}]
+    assert done.manifest["command"] == "entryguide montecarlo --resume --out c"
 
 
 def test_another_law_flies_on_a_campaigns_draws_paired_with_its_runs(tmp_path, default_campaign):

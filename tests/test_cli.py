@@ -348,3 +348,20 @@ def test_a_file_where_a_folder_is_wanted_is_named_as_such(tmp_path):
     r = invoke("reference", "--out", str(tmp_path))
     assert r.exit_code == 2 and r.output == f"error: --out: {tmp_path} is a folder, not a file\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+
+
+def test_laws_listing_piped_keeps_one_row_per_law(monkeypatch):
+    """No COLUMNS and no terminal (``entryguide laws | grep ...``): whole rows, not wrapped at a fallback width."""
+    import os
+
+    import entryguide
+    from entryguide.display import laws_table
+
+    def no_terminal(*args):
+        raise OSError("not a terminal")
+
+    monkeypatch.delenv("COLUMNS", raising=False)
+    monkeypatch.setattr(os, "get_terminal_size", no_terminal)
+    laws = entryguide.list_laws()
+    lines = laws_table(laws).splitlines()
+    assert len(lines) == len(laws) + 1 and all(line.endswith(law.source) for line, law in zip(lines[1:], laws))

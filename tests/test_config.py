@@ -154,26 +154,14 @@ def test_merged_tables_sets_an_overlays_keys_over_a_configuration_table_by_table
     assert base["atmosphere"]["perturbation"]["model"] == "gauss-markov"  # the base is not changed
 
 
-def test_the_fnpeg_adaptive_choices_are_valid_overlays_of_mars_realistic():
-    """scripts/fnpeg_adaptive_choices.py's variants: each sets keys the configuration knows, to what it says."""
-    import importlib.util
-    import tomllib
-
-    from entryguide.config import merged_tables, read_config_text
-
+def test_an_overlay_sets_keys_over_a_config_file_and_keeps_the_rest():
     root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("fnpeg_adaptive_choices", root / "scripts" / "fnpeg_adaptive_choices.py")
-    choices = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(choices)
-    base = tomllib.loads(read_config_text(root / "configs" / "mars-realistic.toml"))
-    for key, overlay, law, _ in choices.VARIANTS:
-        config = config_from_dict(merged_tables(base, overlay), key)
-        if "atmosphere" in overlay:
-            assert config.atmosphere.model == "none", key
-        if "dispersions" in overlay:
-            assert config.dispersions["scale_height"].sigma_pct == 3.0, key
-        if "fnpeg-adaptive" in overlay:
-            (name, value), = overlay["fnpeg-adaptive"].items()
-            assert getattr(config.setup.laws.fnpeg_adaptive, name) == value, key
-    assert choices.describe_overlay({"a": {"b": {"c": 1, "d": "x"}}, "e": {"f": 2.0}}) == \
-        '`[a.b] c = 1, d = "x"`; `[e] f = 2.0`'
+    path = root / "configs" / "mars-realistic.toml"
+    plain = load_config(path)
+    over = load_config(path, overlay={"atmosphere": {"perturbation": {"model": "none"}}, "fnpeg": {"cycle_s": 2.0}})
+    assert plain.atmosphere.model == "gauss-markov" and over.atmosphere.model == "none"
+    assert over.setup.laws.fnpeg.cycle_s == 2.0 and plain.setup.laws.fnpeg.cycle_s == 1.0
+    assert over.sensors == plain.sensors and over.dispersions == plain.dispersions
+    assert load_config(None, overlay={"fnpeg": {"cycle_s": 3.0}}).setup.laws.fnpeg.cycle_s == 3.0
+    with pytest.raises(ConfigError, match=r"fnpeg.cycle_z: unknown key"):
+        load_config(path, overlay={"fnpeg": {"cycle_z": 2.0}})

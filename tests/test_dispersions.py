@@ -154,6 +154,8 @@ def test_noise_needs_a_sampled_law_and_saltelli_needs_its_design_size():
         config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 1000}})  # 128 x 6, 256 x 6
     with pytest.raises(ConfigError, match=r"\(the nearest: 12\), got 5"):  # N = 2 is the smallest design
         config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 5}})
+    with pytest.raises(ConfigError, match=r"\(the nearest: 6291456\), got 9000000"):  # 2^21 x 6; 2^22 x 6 > 1e7 runs
+        config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 9_000_000}})
     assert saltelli_base(768, 4) == 128 and saltelli_base(770, 4) is None
     cfg = config_from_dict({"montecarlo": {"sampling": "saltelli", "runs": 192}})
     assert len(sample_draws(cfg)) == 192

@@ -212,7 +212,7 @@ def test_api_page_lists_every_option_of_every_command():
     for opt in sorted(GLOBAL_OPTIONS - {"--help"}):
         takers = sorted(sub for sub in group.commands if opt in options(sub))
         assert f"`{opt}" in api or f"/{opt}" in api, f"docs/api.md does not say that commands take {opt}"
-        said = api.split(f"{opt}", 1)[0].rsplit("\n\n", 1)[-1]  # the paragraph up to its first mention
+        said = re.split(r"[.;]\s", api.split(f"{opt}", 1)[0].rsplit("\n\n", 1)[-1])[-1]  # its clause, up to it
         assert len(takers) == len(group.commands) or all(f"`{sub}`" in said for sub in takers), \
             f"docs/api.md does not name the commands that take {opt}: {takers}"
     for sub in group.commands:

@@ -118,7 +118,7 @@ def test_the_oracle_module_is_fnpeg_with_its_predictor_replaced_and_fnpeg_is_unt
 @pytest.mark.parametrize("argv, message", [
     (["--bank-final", "-5"], "--bank-final: must be in [0, 180] deg, got -5"),
     (["--bank-final", "nan"], "--bank-final: must be in [0, 180] deg, got nan"),
-    (["--lookahead", "-1"], "--lookahead: must be in [0, inf) km, got -1"),
+    (["--lookahead", "-1"], "--lookahead: must be in [0, inf] km, got -1"),
 ])
 def test_bad_options_are_a_one_line_error_and_exit_2_before_any_flight(la, argv, message, monkeypatch, capsys):
     monkeypatch.setattr(sys, "argv", ["lookahead_limit.py", "--runs", "2", *argv])
@@ -127,3 +127,21 @@ def test_bad_options_are_a_one_line_error_and_exit_2_before_any_flight(la, argv,
         la.main()
     assert exit_.value.code == 2
     assert capsys.readouterr().err.strip().splitlines()[-1] == f"lookahead_limit.py: error: {message}"
+
+
+def _s(median, p99, h=9.3, box=0.9):
+    return dict(median=median, p99=p99, h_final=h, box=box)
+
+
+def test_the_family_sentence_names_the_best_profile_and_says_whether_the_goal_is_met(la):
+    """Figures written here by hand: the smallest median and p99 over the profiles, and the goal (0.05 / 0.5 km)."""
+    shaped = {30.0: _s(0.336, 1.486, 10.59, 1.0), 70.0: _s(0.215, 1.030, 6.92, 0.15)}
+    text = la.family_sentence(shaped, _s(0.252, 1.215, 9.29, 0.92), 47.35)
+    assert "(`bank_final_deg` 30 deg, 70 deg, 47.4 deg (the default)): its smallest median is 0.215 km " \
+           "(`bank_final_deg` 70 deg: p99 1.030 km, V_f reached at 6.92 km, 15% in the deploy box)" in text
+    assert text.endswith("none of these profiles meets the goal (median <= 0.05 km, p99 <= 0.5 km) even with a "
+                         "perfect identification.")
+    shaped[90.0] = _s(0.04, 0.45)
+    assert la.family_sentence(shaped, _s(0.252, 1.215), 0.0).endswith(
+        "the goal (median <= 0.05 km, p99 <= 0.5 km) is met with `bank_final_deg` 90 deg.")
+    assert "0.0 deg (the default)" in la.family_sentence(shaped, _s(0.252, 1.215), 0.0)  # a bank of 0 is named

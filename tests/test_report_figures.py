@@ -48,9 +48,10 @@ def test_a_figure_a_child_cannot_write_raises_in_the_parent(tmp_path, forks):
     assert forks
 
 
-def test_every_law_of_a_report_has_a_colour_of_its_own():
-    """All registered laws in one report: distinct colours, nussbaum and hgogl keep theirs (tab10's blue and
-    orange), and a law's colour is the same whatever figure asks (it depends on the report's laws only)."""
+def test_every_law_of_a_report_has_a_colour_of_its_own_the_same_in_every_report():
+    """All registered laws in one report: distinct colours; the laws that declare one keep theirs (tab10's
+    blue, orange, green and red, written here as hex); a law has the same colour whatever report it is in
+    (a free law never takes another's own colour); names beyond the palette cycle instead of failing."""
     from entryguide.laws import USER_LAWS
     from entryguide.report.figures import _color, law_colors
 
@@ -58,8 +59,14 @@ def test_every_law_of_a_report_has_a_colour_of_its_own():
     assert len(laws) >= 9
     colors = law_colors(tuple(laws))
     assert len(set(colors.values())) == len(laws), colors
-    assert colors["nussbaum"] == "#1f77b4" and colors["hgogl"] == "#ff7f0e"
-    assert [_color(law, laws) for law in laws] == [colors[law] for law in laws]
-    assert _color("reference", laws) == "black"
-    many = [f"law{k}" for k in range(20)]  # unregistered names: the free colours, 20 before any repeats
-    assert len(set(law_colors(tuple(many)).values())) == 20
+    assert (colors["nussbaum"], colors["hgogl"], colors["apollo"], colors["fnpeg"]) == (
+        "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
+    for subset in (("hgogl", "fnpeg-adaptive"), ("open-loop",), ("eso", "apollo", "pd-drag"), tuple(reversed(laws))):
+        assert law_colors(subset) == {law: colors[law] for law in subset}, subset
+    assert _color("reference", laws) == "black" and _color("eso", ["eso"]) == colors["eso"]
+    many = tuple(f"law{k}" for k in range(40))  # unregistered names: the colours no registered law has, then again
+    extra = law_colors(many)
+    palette = 20 - 4  # tab10 and tab20's ten light shades, less the four own colours
+    first = [extra[f"law{k}"] for k in range(palette - (len(laws) - 4))]
+    assert len(set(first)) == len(first) and not set(first) & set(colors.values())
+    assert extra["law0"] == extra[f"law{palette}"] and len(set(extra.values())) == palette

@@ -29,17 +29,23 @@ def _label(law: str) -> str:
 
 @functools.lru_cache(maxsize=None)
 def law_colors(laws: tuple[str, ...]) -> dict[str, str]:
-    """Each law's colour in every figure of a report on ``laws``: its own (``Law.color``), else the next
-    one of matplotlib's tab10 that no law of ``laws`` owns, then of tab20's light shades; hex strings."""
+    """Each law's colour in every figure of a report on ``laws``, the same in every report: its own
+    (``Law.color``), else the one its place among the registered laws without a colour of their own
+    gives it from matplotlib's tab10 and then tab20's light shades (no law's own colour among them);
+    a law that is not registered takes the next ones; hex strings."""
     from matplotlib import colormaps
     from matplotlib.colors import to_hex
 
-    own = {law: to_hex(registry.get(law).law.color) for law in laws
-           if law in registry.REGISTRY and registry.get(law).law.color}
+    def own(law):
+        return registry.get(law).law.color if law in registry.REGISTRY else None
+
+    owned = {to_hex(own(law)) for law in registry.USER_LAWS if own(law)}
     tab20 = colormaps["tab20"].colors
-    palette = [to_hex(c) for c in colormaps["tab10"].colors] + [to_hex(c) for c in tab20[1::2]]
-    free = iter([c for c in palette if c not in own.values()] * (1 + len(laws) // len(palette)))
-    return {law: own.get(law) or next(free) for law in laws}
+    palette = [c for c in [to_hex(c) for c in colormaps["tab10"].colors] + [to_hex(c) for c in tab20[1::2]]
+               if c not in owned]
+    order = [law for law in registry.USER_LAWS if not own(law)]
+    order += [law for law in laws if law not in order and not own(law)]
+    return {law: to_hex(own(law)) if own(law) else palette[order.index(law) % len(palette)] for law in laws}
 
 
 def _color(law: str, laws: list[str]) -> str:

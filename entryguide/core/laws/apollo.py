@@ -149,6 +149,7 @@ LAW = Law(
     source="Mendeck & Craig 2011 (MSL entry terminal point controller); EDL-Py Apollo.py; asim guid_msl_prime.m",
     command=command,
     table_builder="entryguide.apollo_table:build_apollo_table",
+    color="tab:green",
     parameters=PARAMETERS,
     diagnostics=DIAGNOSTICS,
     reading=("its range prediction is linear about the nominal trajectory, and with lod_source = \"nominal\" (as MSL "

@@ -394,6 +394,7 @@ LAW = Law(
     states=STATES,
     diagnostics=DIAGNOSTICS,
     derived_default=derived_default,
+    color="tab:red",
     reading=("its predictor is structurally the plant's model (the same longitudinal equations and exponential "
              "density, the nominal vehicle scaled by two ratios); under constant plant factors (Table 2, "
              "configs/flight.toml) its filters converge to the true ratios and the predictor becomes exact, so its "
