@@ -230,6 +230,16 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
                           f"dynamic_pressure_max_pa, got Mach [{box.mach_min:g}, {box.mach_max:g}], "
                           f"[{box.dynamic_pressure_min_pa:g}, {box.dynamic_pressure_max_pa:g}] Pa",
                           where("targets.deploy"))
+    cycle = setup.guidance.cycle_s  # a cycle shorter than the step: every cycle instant a step of its own
+    if 0.0 < cycle < dt:
+        raise ConfigError("guidance.cycle_s", f"must be 0 (a continuous law) or at least numerics.step_s = {dt:g} s, "
+                          f"got {cycle:g}", where("guidance", "cycle_s"))
+    for spec in law_registry.REGISTRY.values():  # a law's own guidance cycle (fnpeg's cycle_s), likewise
+        name = spec.law.cycle_parameter
+        value = getattr(spec.default_parameters(setup), name) if name is not None and spec.configurable else None
+        if value is not None and 0.0 < value < dt:
+            raise ConfigError(f"{spec.name}.{name}", f"must be at least numerics.step_s = {dt:g} s, got {value:g}",
+                              where(spec.name, name))
     steps = setup.targets.time_limit_s / dt
     if steps > MAX_STEPS:
         raise ConfigError("numerics.step_s", f"targets.time_limit_s / step_s = {steps:.3g} steps; at most {MAX_STEPS:.0e} "

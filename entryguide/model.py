@@ -149,7 +149,8 @@ class Safeguards:
 class Guidance:
     """When the law runs: continuously (the paper) or at a guidance cycle with the command held."""
 
-    cycle_s: float = spec(0.0, 0.0, 60.0, "s", doc="0: continuous law; > 0: sampled at this cycle, zero-order hold")
+    cycle_s: float = spec(0.0, 0.0, 60.0, "s", doc="0: continuous law; > 0: sampled at this cycle, zero-order hold "
+                          "(at least numerics.step_s)")
 
 
 ACTUATOR_MODELS = ("ideal", "second-order")

@@ -67,6 +67,12 @@ def _error(tmp_path, text):
         ("# top-level dotted key\nplanet.radius_km = -1.0\n", ["bad.toml:2:", "planet.radius_km"]),
         ("[ dispersions . 'cl' ]\nlow_pct = 40.0\nhigh_pct = 30.0\n", ["bad.toml:1:", "dispersions.cl"]),
         ("[vehicle]\n\"lift_to_drag\" = -1.0\n", ["bad.toml:2:", "vehicle.lift_to_drag"]),
+        # a cycle shorter than the step made every cycle instant a step of its own: 1e-10 s flew for ever
+        # (found by tests/test_hardening.py)
+        ("[guidance]\ncycle_s = 1e-10\n", ["bad.toml:2:", "guidance.cycle_s", "0 (a continuous law) or at least "
+                                          "numerics.step_s = 0.2 s, got 1e-10"]),
+        ("[numerics]\nstep_s = 0.5\n[guidance]\ncycle_s = 0.4\n", ["guidance.cycle_s", "step_s = 0.5 s, got 0.4"]),
+        ("[fnpeg]\ncycle_s = 0.1\n", ["bad.toml:2:", "fnpeg.cycle_s", "at least numerics.step_s = 0.2 s, got 0.1"]),
     ],
 )
 def test_bad_configs_name_field_range_and_line(tmp_path, text, fragments):
@@ -165,3 +171,8 @@ def test_an_overlay_sets_keys_over_a_config_file_and_keeps_the_rest():
     assert load_config(None, overlay={"fnpeg": {"cycle_s": 3.0}}).setup.laws.fnpeg.cycle_s == 3.0
     with pytest.raises(ConfigError, match=r"fnpeg.cycle_z: unknown key"):
         load_config(path, overlay={"fnpeg": {"cycle_z": 2.0}})
+
+
+def test_a_guidance_cycle_of_one_step_is_accepted():
+    config = config_from_dict({"guidance": {"cycle_s": 0.2}, "fnpeg": {"cycle_s": 0.2}})
+    assert config.setup.guidance.cycle_s == 0.2 == config.setup.numerics.step_s == config.setup.laws.fnpeg.cycle_s
