@@ -73,6 +73,8 @@ def _error(tmp_path, text):
                                           "numerics.step_s = 0.2 s, got 1e-10"]),
         ("[numerics]\nstep_s = 0.5\n[guidance]\ncycle_s = 0.4\n", ["guidance.cycle_s", "step_s = 0.5 s, got 0.4"]),
         ("[fnpeg]\ncycle_s = 0.1\n", ["bad.toml:2:", "fnpeg.cycle_s", "at least numerics.step_s = 0.2 s, got 0.1"]),
+        ("[fnpeg-adaptive]\npredictor_step_s = 1e-6\n", ["bad.toml:2:", "fnpeg-adaptive.predictor_step_s",
+                                                        "[0.01, 60] s", "got 1e-06"]),
     ],
 )
 def test_bad_configs_name_field_range_and_line(tmp_path, text, fragments):
