@@ -323,7 +323,8 @@ def reference(
         display.write_reference(ref, out)
         typer.echo(f"reference bank {ref.bank_high_deg:.4f} deg at entry -> {ref.bank_low_deg:.4f} deg at V_f; "
                    f"nominal miss {ref.downrange_error_km * 1e3:.3g} m downrange, "
-                   f"{ref.altitude_error_km * 1e3:.3g} m altitude; {len(ref.table)} rows -> {out}")
+                   f"{ref.altitude_error_km * 1e3:.3g} m altitude; V_f at {ref.t_final_s:.2f} s, the table to "
+                   f"{ref.time_s[-1]:.1f} s; {len(ref.table)} rows -> {out}")
 
 
 @app.command()

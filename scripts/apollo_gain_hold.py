@@ -1,6 +1,6 @@
 """The `apollo` gain-hold speed: terminal errors against the speed below which F3 is held.
 
-F3 -> 0 at V_f (and on the project's reference it changes sign near 605 m/s), so K/F3 is
+F3 -> 0 at V_f (and on the project's reference it changes sign near 598 m/s: printed), so K/F3 is
 held below ``[apollo] gain_hold_speed_ms``.  For each candidate this flies the draws of a
 tuning seed (default 1: not the evaluation seed 20190425) with the default and the
 flight-like config and prints the status counts and the downrange / altitude statistics.
@@ -16,7 +16,7 @@ import numpy as np
 
 from entryguide.campaign import campaign_inputs, plan_with
 from entryguide.config import load_config
-from entryguide.core.laws.apollo import C_F3, locate, value_at
+from entryguide.core.laws.apollo import C_F3, C_V, locate, value_at
 from entryguide.simulate import fly_many, law_table, terminal_table
 
 from law_figures import CONFIGS
@@ -31,6 +31,11 @@ def main() -> None:
         setup0, ref, _, factors = campaign_inputs(plan_with(load_config(path), runs=args.runs, seed=args.seed).config)
         tab = law_table(setup0, "apollo", ref)
         print(f"== {name} config, {args.runs} draws of seed {args.seed}")
+        nonzero = tab[:, C_F3] != 0.0  # F3(V_f) = 0 is no change of sign
+        speed, f3_rows = tab[nonzero, C_V], tab[nonzero, C_F3]  # the table's grid rows, from V_f up
+        flips = speed[1:][np.sign(f3_rows[1:]) != np.sign(f3_rows[:-1])]
+        print(f"  the table spans {tab[:, C_V].min():.0f}-{tab[:, C_V].max():.0f} m/s; F3 changes sign at "
+              + (", ".join(f"{v:.0f}" for v in flips) + " m/s" if len(flips) else "no speed"))
         for hold in (650.0, 800.0, 1000.0, 1300.0, 2000.0):
             setup = setup0.with_law("apollo", gain_hold_speed_ms=hold)
             t = terminal_table(setup, fly_many(setup, "apollo", factors, ref)[0], "apollo")

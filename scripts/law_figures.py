@@ -125,8 +125,17 @@ def main() -> None:
         wc, wo = eso["omega_c_per_s"], eso["omega_o_per_s"]
         print(f"ESO defaults: w_c = {wc:.4f} 1/s (sqrt(alpha2)/eps0), w_o = {wo:.4f} 1/s ({wo / wc:g} w_c); "
               f"RK4 w_o step = {wo * default.setup.numerics.step_s:.3f} (stable below 2.785)")
-        radii = ", ".join(f"{m:g} w_c: {sampled_spectral_radius(m * wc, wc, 1.0):.3f}" for m in (2, 3, 4, 5, 6, 8, 10))
-        print(f"linearised loop, 1 s cycle with measurements held, spectral radius for w_o = {radii}")
+        ratios = (2, 3, 4, 5, 6, 8, 10)
+        radius = {m: sampled_spectral_radius(m * wc, wc, 1.0) for m in ratios}
+        print("linearised loop, 1 s cycle with measurements held, spectral radius for w_o = "
+              + ", ".join(f"{m:g} w_c: {radius[m]:.3f}" for m in ratios))
+        above = [m for m in ratios if radius[m] > 1.0]
+        if above and above[0] != ratios[0]:
+            from scipy.optimize import brentq
+
+            low = ratios[ratios.index(above[0]) - 1]
+            onset = brentq(lambda m: sampled_spectral_radius(m * wc, wc, 1.0) - 1.0, low, above[0], xtol=1e-6)
+            print(f"  the radius crosses 1 at w_o = {onset:.2f} w_c (unstable beyond)")
     for name in args.config:
         path = CONFIGS.get(name, name)
         try:

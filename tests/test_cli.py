@@ -137,9 +137,25 @@ def test_resume_with_different_options_is_refused(tmp_path):
 
 
 def test_reference_export(tmp_path):
+    """The figures the command prints (docs/model.md quotes them) are those of the file it writes."""
+    import re
+
+    import pyarrow.parquet as pq
+
     r = invoke("reference", "--out", str(tmp_path / "ref.parquet"))
     assert r.exit_code == 0, r.output
-    assert len(pd.read_parquet(tmp_path / "ref.parquet")) > 1000
+    table = pq.read_table(tmp_path / "ref.parquet")
+    frame = table.to_pandas()
+    assert len(frame) > 1000
+    m = re.fullmatch(r"reference bank (\S+) deg at entry -> (\S+) deg at V_f; nominal miss \S+ m downrange, \S+ m "
+                     r"altitude; V_f at (\S+) s, the table to (\S+) s; (\d+) rows -> .*\n", r.output)
+    assert m, r.output
+    meta = table.schema.metadata
+    assert float(m[1]) == round(float(meta[b"bank_at_entry_deg"]), 4) and float(m[2]) == round(
+        float(meta[b"bank_at_v_final_deg"]), 4)
+    assert float(m[4]) == round(frame["t_s"].iloc[-1], 1) and int(m[5]) == len(frame)
+    t_vf = float(m[3])  # where the reference's drag meets the nominal's at V_f: inside the table, before its end
+    assert 0.0 < t_vf < frame["t_s"].iloc[-1] - 10.0
 
 
 def test_from_cannot_be_combined_with_other_inputs(tmp_path):
