@@ -201,12 +201,21 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
     ob, sg, dt = setup.observer, setup.safeguards, setup.numerics.step_s
     if not bool(np.all(np.real(np.roots([1.0, ob.h1, ob.h2])) < 0.0)):
         raise ConfigError("observer.h1/h2", "F0 is not Hurwitz (need h1 > 0, h2 > 0)", where("observer"))
+    cycle = setup.guidance.cycle_s  # a cycle shorter than the step: every cycle instant a step of its own
+    if 0.0 < cycle < dt:
+        raise ConfigError("guidance.cycle_s", f"must be 0 (a continuous law) or at least numerics.step_s = {dt:g} s, "
+                          f"got {cycle:g}", where("guidance", "cycle_s"))
     for spec in law_registry.REGISTRY.values():
         problem = spec.check(setup, RK4_STABLE)
         if problem is not None:  # (key of the law's section, or "section.key" of a shared one; message)
             key, message = problem
             section, _, name = key.rpartition(".") if "." in key else (spec.name, "", key)
             raise ConfigError(f"{section}.{name}", message, where(section, name))
+        name = spec.law.cycle_parameter  # a law's own guidance cycle (fnpeg's cycle_s), likewise
+        value = getattr(spec.default_parameters(setup), name) if name is not None and spec.configurable else None
+        if value is not None and 0.0 < value < dt:
+            raise ConfigError(f"{spec.name}.{name}", f"must be at least numerics.step_s = {dt:g} s, got {value:g}",
+                              where(spec.name, name))
     for eps, field in ((ob.observer_gain_eps, "observer.observer_gain_eps"), (mc_eps, "montecarlo.observer_gain_eps")):
         if eps is None:
             continue
@@ -230,16 +239,6 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
                           f"dynamic_pressure_max_pa, got Mach [{box.mach_min:g}, {box.mach_max:g}], "
                           f"[{box.dynamic_pressure_min_pa:g}, {box.dynamic_pressure_max_pa:g}] Pa",
                           where("targets.deploy"))
-    cycle = setup.guidance.cycle_s  # a cycle shorter than the step: every cycle instant a step of its own
-    if 0.0 < cycle < dt:
-        raise ConfigError("guidance.cycle_s", f"must be 0 (a continuous law) or at least numerics.step_s = {dt:g} s, "
-                          f"got {cycle:g}", where("guidance", "cycle_s"))
-    for spec in law_registry.REGISTRY.values():  # a law's own guidance cycle (fnpeg's cycle_s), likewise
-        name = spec.law.cycle_parameter
-        value = getattr(spec.default_parameters(setup), name) if name is not None and spec.configurable else None
-        if value is not None and 0.0 < value < dt:
-            raise ConfigError(f"{spec.name}.{name}", f"must be at least numerics.step_s = {dt:g} s, got {value:g}",
-                              where(spec.name, name))
     steps = setup.targets.time_limit_s / dt
     if steps > MAX_STEPS:
         raise ConfigError("numerics.step_s", f"targets.time_limit_s / step_s = {steps:.3g} steps; at most {MAX_STEPS:.0e} "

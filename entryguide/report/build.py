@@ -68,9 +68,9 @@ def build_report(folder: Path, command: str = "", studies=()) -> Path:
                         f"(every law flies the same draws), root seed {mc.seed}, sampling `{mc.sampling}`, "
                         f"fixed-step RK4 with step {setup.numerics.step_s} s. Flown by {describe(manifest)}."))
     history = manifest.get("commands") or [{"role": "started", "command": manifest.get("command", "")}]
-    said = {"started": "started", "grown": "grown", "resumed": "finished"}
     b.append(Block("p", "Reproduce: the campaign was flown by" if len(history) == 1 else
-                   "Reproduce: the campaign was " + ", then ".join(said.get(h["role"], h["role"]) for h in history)
+                   "Reproduce: the campaign was " + ", then ".join({"resumed": "finished"}.get(h["role"], h["role"])
+                                                                   for h in history)
                    + " by these commands in turn (as typed, paths relative to where each ran)"))
     b.append(Block("code", "\n".join(h["command"] or "(command not recorded)" for h in history)))
     b.append(Block("p", "and flies again from the resolved configuration saved beside this report:"))

@@ -211,7 +211,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | 
         return figs
 
     def overlay(ax, x, y, ylabel, xlabel="time (s)", which=flown):
-        for i, law in enumerate(which):
+        for law in which:
             df = nominal[law]
             ls = "--" if law == REFERENCE else "-"
             ax.plot(df[x], df[y], ls, color=_color(law, laws), lw=1.2, label=_label(law))
@@ -229,7 +229,7 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | 
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     overlay(axes[0], "t_s", "h_km", "altitude (km)")
-    for i, law in enumerate(laws):
+    for law in laws:
         df = nominal[law]
         s_ref = np.interp(df["t_s"], ref["t_s"], ref["downrange_km"])
         axes[1].plot(df["t_s"], df["downrange_km"] - s_ref, color=_color(law, laws), lw=1.2,
@@ -334,7 +334,7 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
                                           f"{len(laws)} laws") + ")" + cut)
     if has_bounds(runs):
         fig, axes = plt.subplots(1, 2, figsize=(11 if len(laws) <= MAX_LEGEND_INSIDE else 13, 4.2))
-        for i, law in enumerate(laws):
+        for law in laws:
             sub = scatter[scatter["law"] == law]
             axes[0].scatter(sub["altitude_floor_km"], sub["altitude_error_km"], s=4, alpha=0.5, color=_color(law, laws),
                             label=_label(law))
@@ -376,7 +376,7 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
         ax.add_patch(plt.Rectangle((box.mach_min, box.dynamic_pressure_min_pa), box.mach_max - box.mach_min,
                                    box.dynamic_pressure_max_pa - box.dynamic_pressure_min_pa, fill=False, lw=1.5,
                                    ls="--", color="black", label="deploy box"))
-        for i, law in enumerate(laws):
+        for law in laws:
             sub = scatter[scatter["law"] == law]
             ax.scatter(sub["mach_final"], sub["dynamic_pressure_final_pa"], s=5, alpha=0.5, color=_color(law, laws),
                        label=_label(law))
