@@ -129,22 +129,22 @@ def oracle_module() -> types.ModuleType:
 
 
 def fly(setup, reference, inputs, law: str, changes: dict | None = None, oracle_m: tuple | None = None) -> np.ndarray:
-    """The loop's out rows of every draw flown by ``law`` (a registered one, its parameters with ``changes``),
-    or, with ``oracle_m`` = (lookahead, correlation) in m, by the oracle on fnpeg-adaptive's parameters."""
-    from entryguide import laws as law_registry
+    """The loop's out rows of every draw flown by ``law`` (a registered one, its parameters with ``changes``:
+    ``simulate.fly_many``, as a campaign flies it), or, with ``oracle_m`` = (lookahead, correlation) in m, by
+    the oracle on fnpeg-adaptive's parameters."""
     from entryguide.dispersions import run_parameters
     from entryguide.model import initial_state, parameter_vector
-    from entryguide.simulate import law_parameters
+    from entryguide.simulate import fly_many, law_parameters
 
-    packed = "fnpeg-adaptive" if oracle_m else law
-    params = dataclasses.replace(law_parameters(setup, packed), **(changes or {}))
-    batch = run_parameters(parameter_vector(setup, packed, params=params, ref_dt=reference.dt_s), inputs.draws,
-                           inputs.model)
-    if oracle_m:
-        batch[:, P_LOOKAHEAD], batch[:, fnpeg_adaptive.P_CORRELATION] = oracle_m
-    law_kernels = kernels(oracle_module().LAW if oracle_m else law_registry.get(law).law)
+    if not oracle_m:
+        flown = setup.with_law(law, **changes) if changes else setup
+        return fly_many(flown, law, inputs.draws, reference, model=inputs.model)[0]
+    params = dataclasses.replace(law_parameters(setup, "fnpeg-adaptive"), **(changes or {}))
+    batch = run_parameters(parameter_vector(setup, "fnpeg-adaptive", params=params, ref_dt=reference.dt_s),
+                           inputs.draws, inputs.model)
+    batch[:, P_LOOKAHEAD], batch[:, fnpeg_adaptive.P_CORRELATION] = oracle_m
     out = np.zeros((batch.shape[0], ly.N_OUT))
-    loop_full.fly_batch(initial_state(setup), batch, law_kernels, reference.table, np.zeros((1, 1)),
+    loop_full.fly_batch(initial_state(setup), batch, kernels(oracle_module().LAW), reference.table, np.zeros((1, 1)),
                         setup.numerics.step_s, 0, np.zeros((batch.shape[0], 0, ly.N_RECORD)),
                         np.zeros(batch.shape[0], dtype=np.int64), out)
     return out
