@@ -50,11 +50,13 @@ Setting ``NUMBA_DISABLE_JIT=1`` runs every kernel as plain Python.
 from __future__ import annotations
 
 import ast
+import atexit
 import functools
 import hashlib
 import os
 import shutil
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -350,19 +352,41 @@ def is_cached(dispatcher) -> bool:
 
 
 # ------------------------------------------------------- the compile notice ----
-# A cold compile takes 15-25 s; numba says nothing meanwhile.  numba announces every
+# A cold compile takes tens of seconds; numba says nothing meanwhile.  numba announces every
 # compile that its cache could not serve ("numba:compile", never for a cache hit): the first
-# one of an entryguide kernel prints one line on stderr, once per process.
+# one of an entryguide kernel prints one line on stderr, once per process, with what the last
+# cold compile took on this machine (measured from the first compile's start to the last one's
+# end, written to the cache root when the process ends), or, never measured here, an estimate.
 
-COMPILE_NOTICE = ("entryguide: compiling kernels once (about 15-25 s, each further law about 10 s); "
-                  "the machine code is cached in {folder}")
-COMPILE_NOTICE_NO_CACHE = ("entryguide: compiling the kernels (about 20 s; no writable cache folder, so this "
-                           "happens on every run)")
+COMPILE_LOG = "last_cold_compile.json"  #: in the cache root: {"seconds": ..., "utc": ...} of the last cold compile
+COMPILE_ESTIMATE = "about 20-40 s on two cores, never measured on this machine yet"
+COMPILE_NOTICE = "entryguide: compiling kernels once ({took}); the machine code is cached in {folder}"
+COMPILE_NOTICE_NO_CACHE = "entryguide: compiling the kernels ({took}; no writable cache folder, so on every run)"
+
+
+def last_cold_compile() -> dict | None:
+    """The last measured cold compile on this machine ({"seconds", "utc"}), or None."""
+    import json
+
+    try:
+        record = json.loads((cache_root() / COMPILE_LOG).read_text())
+        return record if isinstance(record, dict) and float(record["seconds"]) > 0.0 else None
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def compile_took_text() -> str:
+    """What the notice says a cold compile takes: the last one measured here, or the estimate."""
+    record = last_cold_compile()
+    if record is None:
+        return COMPILE_ESTIMATE
+    return f"the last cold compile on this machine took {float(record['seconds']):.0f} s, {record.get('utc', '')}"
 
 
 class _CompileNotice(numba.core.event.Listener):
     def __init__(self):
         self.said = False
+        self.started = self.ended = None
 
     def on_start(self, event):
         if self.said:
@@ -372,7 +396,11 @@ class _CompileNotice(numba.core.event.Listener):
         if not module.startswith("entryguide"):
             return
         self.said = True
-        text = COMPILE_NOTICE.format(folder=cache_dir()) if keeps_cache(dispatcher) else COMPILE_NOTICE_NO_CACHE
+        self.started = time.perf_counter()
+        atexit.register(self._record)
+        took = compile_took_text()
+        text = (COMPILE_NOTICE.format(took=took, folder=cache_dir()) if keeps_cache(dispatcher)
+                else COMPILE_NOTICE_NO_CACHE.format(took=took))
         try:
             print(text, file=sys.stderr, flush=True)
         except (OSError, ValueError):  # no stderr (closed): compile in silence
@@ -384,7 +412,23 @@ class _CompileNotice(numba.core.event.Listener):
                 pass
 
     def on_end(self, event):
-        pass
+        if self.said:
+            self.ended = time.perf_counter()
+
+    def _record(self):
+        """At exit: what this process's compiles took, first start to last end (the next notice says it)."""
+        import json
+        from datetime import datetime, timezone
+
+        if self.started is None or self.ended is None or self.ended <= self.started:
+            return
+        try:
+            root = cache_root()
+            root.mkdir(parents=True, exist_ok=True)
+            utc = datetime.now(timezone.utc).strftime("%Y-%m-%d")
+            (root / COMPILE_LOG).write_text(json.dumps({"seconds": round(self.ended - self.started, 1), "utc": utc}))
+        except OSError:  # no writable cache: nothing to remember
+            pass
 
 
 _NOTICE = _CompileNotice()

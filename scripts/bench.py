@@ -114,7 +114,7 @@ def kernel(args) -> None:
 def variants_of(runs: int) -> list[tuple[str, dict, str]]:
     """(label, configuration overlay, build) of each variant of the paper's loop."""
     flight = tomllib.loads((CONFIGS / "flight.toml").read_text())
-    realistic = tomllib.loads((CONFIGS / "mars-realistic.toml").read_text())
+    realistic = tomllib.loads((CONFIGS / "mars-realistic-fixed-vf.toml").read_text())
     profiles = {"model": "profiles", "file": str(CONFIGS / "profiles-example.csv")}
     return [
         ("paper loop (the law's plain build)", {}, "auto"),

@@ -1,7 +1,7 @@
 """The choices of fnpeg-adaptive's parameters, flown again: each variant on the design seed beside fnpeg.
 
 entryguide/laws/fnpeg_adaptive/README.md says how its parameters were chosen, on seed 7 of
-``configs/mars-realistic.toml`` (never the evaluation seed 20190425): FNPEG's fading memory instead of
+``configs/mars-realistic-fixed-vf.toml`` (never the evaluation seed 20190425): FNPEG's fading memory instead of
 none, other correlation lengths, a bank at e_f that centres the miss, and what the law costs where its
 assumed shape is absent (no Gauss-Markov shape; a 3 % scale-height dispersion, with the law's default
 scale-height prior and with a prior of that 3 %).  Each variant is the configuration with a few keys
@@ -24,7 +24,7 @@ from pathlib import Path
 from entryguide.laws.fnpeg_adaptive import kernels as fnpeg_adaptive
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "configs" / "mars-realistic.toml"
+CONFIG = ROOT / "configs" / "mars-realistic-fixed-vf.toml"
 PAGE = ROOT / "entryguide" / "laws" / "fnpeg_adaptive" / "README.md"
 DEFAULT = {p.name: p.default for p in fnpeg_adaptive.PARAMETERS}  # the law's defaults the sentences name
 NO_SHAPE = {"atmosphere": {"perturbation": {"model": "none"}}}

@@ -7,7 +7,7 @@ and prints: the nominal case's terminal errors; the status counts; signed and ab
 the downrange and altitude errors over the ``ok`` runs (km); the downrange miss beyond the per-draw
 bounds (``|downrange_error_km| - |downrange_bound_km|``, km: the physical bound, two open-loop flights
 of the dispersed vehicle at bank 0 and 180 deg from entry in the paper's ideal loop; and the same
-against the loop bound ``downrange_loop_bound_km``, those flights in the config's loop;
+against the loop's reach ``downrange_loop_reach_km`` (not a bound), those flights in the config's loop;
 ``entryguide.flight.bounds``); and the kernel cost
 in ms/run (in-process, one core, process time, best of ``--repeat``) with its ratio to the first law.
 With ``--eso-radius`` it also prints the linear analysis behind the ESO's default bandwidths: the
@@ -82,8 +82,8 @@ def figures(label: str, path, laws: list[str], runs: int, seed: int, repeat: int
           f"cycle {setup.guidance.cycle_s} s, actuator {setup.actuator.model}, reversals {setup.lateral.reversals}")
     cols = fly_bounds(setup, reference, inputs)  # the campaigns' per-draw bounds
     bound = np.asarray(cols["downrange_bound_km"])
-    loop_bound = np.asarray(cols["downrange_loop_bound_km"])
-    for name, b in (("physical downrange bound", bound), ("loop downrange bound", loop_bound)):
+    loop_bound = np.asarray(cols["downrange_loop_reach_km"])
+    for name, b in (("physical downrange bound", bound), ("loop downrange reach", loop_bound)):
         print(f"{name}: {int((b < 0).sum())} draws short of the target with full lift up, "
               f"{int((b > 0).sum())} beyond it with full lift down, {int((b == 0).sum())} reachable")
     cost = {}
@@ -101,7 +101,7 @@ def figures(label: str, path, laws: list[str], runs: int, seed: int, repeat: int
         for q in ("downrange_error_km", "altitude_error_km"):
             print(_row(q, t[q][ok]))
             print(_row(f"abs {q}", np.abs(t[q][ok])))
-        for name, b in (("the bound", bound), ("the loop bound", loop_bound)):
+        for name, b in (("the bound", bound), ("the loop's reach", loop_bound)):
             excess = np.abs(t["downrange_error_km"][ok]) - np.abs(b[ok])
             print(_row(f"excess over {name}", excess))
             print(f"  excess over {name} > 0.1 km: {int((excess > 0.1).sum())} runs, > 1 km: "

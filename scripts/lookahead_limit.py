@@ -22,7 +22,7 @@ large value is the whole profile.  Flown through the configuration's loop (actua
 sensors and navigation errors act on the loop as for any law) on the campaign's draws, beside
 fnpeg and fnpeg-adaptive (and fnpeg on the same draws without the density shape); prints median,
 p90, p99 and maximum of |downrange error| (km), and with ``--write`` puts the table, headed by its
-command, into entryguide/laws/fnpeg_adaptive/README.md between its markers. On ``mars-realistic.toml`` every draw
+command, into entryguide/laws/fnpeg_adaptive/README.md between its markers. On ``mars-realistic-fixed-vf.toml`` every draw
 is within the physical bound's reach (its 1000-run campaign), so |downrange error| is the excess
 over the bound there.
 
@@ -30,7 +30,7 @@ The oracle is the package's own ``fnpeg`` module executed again in a module of i
 ``predictor_rates`` replaced (the way ``core/loop_plain.py`` builds a loop per law): the corrector,
 profile, filters and fallback it flies are fnpeg's code, not a copy.
 
-Usage:  python scripts/lookahead_limit.py [--config configs/mars-realistic.toml] [--runs 1000]
+Usage:  python scripts/lookahead_limit.py [--config configs/mars-realistic-fixed-vf.toml] [--runs 1000]
         [--seed 20190425] [--lookahead 0 1 2 3 1000] [--bank-final 0 30 70 90 120] [--write]
 """
 from __future__ import annotations
@@ -64,7 +64,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # functions on their module, here __main__ or an importer's name); fnpeg's code run again is cached
 njit = numba.njit(cache=False, fastmath=False, nogil=True, error_model="numpy")
 PAGE = ROOT / "entryguide" / "laws" / "fnpeg_adaptive" / "README.md"
-GOAL_MEDIAN_KM, GOAL_P99_KM = 0.05, 0.5  # issue 22's goal for |downrange error| on mars-realistic.toml
+GOAL_MEDIAN_KM, GOAL_P99_KM = 0.05, 0.5  # issue 22's goal for |downrange error| on mars-realistic-fixed-vf.toml
 P_LOOKAHEAD = fnpeg_adaptive.P_HS_SIGMA + 1  # the slot after fnpeg-adaptive's parameters (free in the law block)
 assert P_LOOKAHEAD < ly.P_LAW0 + ly.N_LAW_PARAM
 
@@ -189,7 +189,7 @@ def family_sentence(shaped: dict, default: dict, default_deg: float) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", default=str(ROOT / "configs" / "mars-realistic.toml"),
+    ap.add_argument("--config", default=str(ROOT / "configs" / "mars-realistic-fixed-vf.toml"),
                     help="a TOML file with a gauss-markov density shape")
     ap.add_argument("--runs", type=int, default=1000, help="draws of the campaign")
     ap.add_argument("--seed", type=int, default=20190425, help="the campaign's root seed")

@@ -600,16 +600,16 @@ def tuned_realism_text(f: Flown) -> str:
 def page_realistic() -> None:
     laws = all_laws()
     runs = OPTS.runs_realistic or OPTS.runs
-    f = fly("realistic", f"entryguide montecarlo --law all --config configs/mars-realistic.toml --runs {runs}",
-            runs=runs, laws=laws, config=ROOT / "configs" / "mars-realistic.toml")
+    f = fly("realistic", f"entryguide montecarlo --law all --config configs/mars-realistic-fixed-vf.toml --runs {runs}",
+            runs=runs, laws=laws, config=ROOT / "configs" / "mars-realistic-fixed-vf.toml")
     table2 = None
     try:
         table2 = fly("all-laws", f"entryguide montecarlo --law all --runs {OPTS.runs}", runs=OPTS.runs, laws=laws)
     except entryguide.Error:
         pass
-    text = header("realistic", "Dispersions beyond Table 2 (`configs/mars-realistic.toml`)",
+    text = header("realistic", "Dispersions beyond Table 2 (`configs/mars-realistic-fixed-vf.toml`)",
                   [f] + ([table2] if table2 else []),
-                  "`configs/mars-realistic.toml` is an uncertainty set in the style of published Mars EDL studies "
+                  "`configs/mars-realistic-fixed-vf.toml` is an uncertainty set in the style of published Mars EDL studies "
                   "(C_D, C_L 5 %, rho0 6.7 %, hs 0.67 %, entry flight-path angle and azimuth; a Gauss-Markov density "
                   "shape; accelerometer and navigation errors) flown through the flight-like loop; the file cites "
                   "where each value comes from and which are assumed ([campaigns](../campaigns.md)).")
@@ -670,7 +670,7 @@ def page_gauss_markov() -> None:
 
 def page_sensitivity() -> None:
     n = OPTS.sobol_n
-    cfg_src = (ROOT / "configs" / "mars-realistic.toml").read_text()
+    cfg_src = (ROOT / "configs" / "mars-realistic-fixed-vf.toml").read_text()
     WORK.mkdir(parents=True, exist_ok=True)
     # the number of draw dimensions D: the error of a wrong run count names the counts that fit
     dims = None
@@ -690,12 +690,12 @@ def page_sensitivity() -> None:
     cfg = WORK / "sobol.toml"
     cfg.write_text(cfg_src + f'\n[montecarlo]\nsampling = "saltelli"\nruns = {runs}\n')
     laws = ["nussbaum", "hgogl"]
-    f = fly("sobol", "(cat configs/mars-realistic.toml; printf '\\n[montecarlo]\\nsampling = \"saltelli\"\\nruns = "
+    f = fly("sobol", "(cat configs/mars-realistic-fixed-vf.toml; printf '\\n[montecarlo]\\nsampling = \"saltelli\"\\nruns = "
                      f"{runs}\\n') > sobol.toml && entryguide montecarlo --config sobol.toml --out runs/sobol && "
                      "entryguide sensitivity runs/sobol", runs=runs, laws=laws, config=cfg)
     sens = entryguide.analyse_sensitivity(f.campaign.folder)
-    text = header("sensitivity", "Which dispersion drives the miss: Sobol indices (`configs/mars-realistic.toml`)",
-                  [f], f"A Saltelli design of N = {n} for the {dims} draw dimensions of `configs/mars-realistic.toml` "
+    text = header("sensitivity", "Which dispersion drives the miss: Sobol indices (`configs/mars-realistic-fixed-vf.toml`)",
+                  [f], f"A Saltelli design of N = {n} for the {dims} draw dimensions of `configs/mars-realistic-fixed-vf.toml` "
                        f"({runs} runs per law); first-order and total Sobol indices of the downrange error, as shares of "
                        "its variance, with 95 % confidence half-widths (SALib). `--sobol-n` sets N (a power of 2). Inputs are the "
                        "campaign's draw dimensions: `mass`, `density`, `cl`, `cd`, `scale_height` plant factors, "

@@ -28,7 +28,7 @@ from entryguide.plugin import registry as law_registry
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = {"default": None, "flight": ROOT / "configs" / "flight.toml"}
-QUANTITIES = ("downrange_error_km", "range_to_target_km", "altitude_error_km")
+QUANTITIES = ("downrange_error_km", "along_track_miss_km", "altitude_error_km")
 
 
 def roughness(setup, reference, inputs: RunInputs, law: str, step: float) -> dict[str, np.ndarray]:

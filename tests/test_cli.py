@@ -28,7 +28,7 @@ def test_single_json_has_the_documented_keys():
     assert r.exit_code == 0, r.output
     obj = json.loads(r.output)
     for key in ("status", "t_final_s", "h_final_km", "downrange_km", "downrange_error_km", "altitude_error_km",
-                "lon_deg", "lat_deg", "range_to_target_km", "crossrange_to_target_km"):
+                "lon_deg", "lat_deg", "along_track_miss_km", "miss_distance_km", "deploy_cause"):
         assert key in obj
     assert obj["density_factor"] == 0.9
     assert obj["status"] == "ok"  # the values of this flight are pinned in tests/test_golden.py

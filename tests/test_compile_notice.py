@@ -35,3 +35,30 @@ def test_a_cold_compile_is_announced_once_and_a_cached_one_is_silent(tmp_path):
     warm = _run(tmp_path, cache)
     assert warm.returncode == 0 and warm.stdout.strip() == "7.0"
     assert "compiling" not in warm.stderr, warm.stderr
+
+
+def test_the_notice_says_what_the_last_cold_compile_took_here(tmp_path):
+    import json
+    import shutil
+
+    (tmp_path / "entryguide_probe.py").write_text(textwrap.dedent("""
+        from entryguide._jit import njit
+
+        @njit
+        def twice(x):
+            return 2.0 * x
+
+        @njit
+        def thrice(x):
+            return 3.0 * x
+        """))
+    cache = tmp_path / "cache"
+    first = _run(tmp_path, cache)
+    assert "never measured on this machine yet" in first.stderr, first.stderr  # nothing recorded before
+    record = json.loads((cache / "entryguide" / "last_cold_compile.json").read_text())
+    assert record["seconds"] > 0.0
+    for folder in (cache / "entryguide").iterdir():  # the compiled code gone, the record kept: compile again
+        if folder.is_dir():
+            shutil.rmtree(folder)
+    again = _run(tmp_path, cache)
+    assert f"the last cold compile on this machine took {record['seconds']:.0f} s, {record['utc']}" in again.stderr

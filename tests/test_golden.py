@@ -179,7 +179,7 @@ REALISM = {
 
 @pytest.fixture(scope="module")
 def realism_cases():
-    """configs/flight.toml with Table 2's run 1; configs/mars-realistic.toml's draw 1 (seed 20190425)."""
+    """configs/flight.toml with Table 2's run 1; configs/mars-realistic-fixed-vf.toml's draw 1 (seed 20190425)."""
     import dataclasses
     from pathlib import Path
 
@@ -189,7 +189,7 @@ def realism_cases():
 
     configs = Path(__file__).resolve().parents[1] / "configs"
     flight = campaign_setup(load_config(configs / "flight.toml").setup, 0.425)
-    cfg = load_config(configs / "mars-realistic.toml")
+    cfg = load_config(configs / "mars-realistic-fixed-vf.toml")
     cfg = dataclasses.replace(cfg, montecarlo=dataclasses.replace(cfg.montecarlo, runs=3))
     realistic = campaign_setup(cfg.setup, cfg.montecarlo.observer_gain_eps)
     return {"flight_run1": dict(setup=flight, factors=RUN1, reference=build_reference(flight)),

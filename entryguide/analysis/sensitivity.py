@@ -26,7 +26,7 @@ import pandas as pd
 
 from entryguide.analysis.stats import fmt
 from entryguide.config.design import dimensions
-from entryguide.config.model import DISPERSED
+from entryguide.config.model import DISPERSED, NAVIGATION_DRAWS
 from entryguide.flight.dispersions import ATMOSPHERE_PROFILE, ATMOSPHERE_SEED, NOISE_SEED
 
 OUTPUTS = {"downrange_error_km": "downrange", "altitude_error_km": "altitude", "crossrange_km": "crossrange"}
@@ -35,7 +35,7 @@ N_BINS = 20
 
 def _input_columns(config) -> list[tuple[str, str | None]]:
     """(dimension name, runs.parquet column or None for a random process), in draw order."""
-    columns = {d.name: d.column for d in DISPERSED}
+    columns = {d.name: d.column for d in (*DISPERSED, *NAVIGATION_DRAWS)}
     return [(name, columns.get(name)) for name in dimensions(config)]
 
 
@@ -56,6 +56,8 @@ def sobol_table(problem, y: np.ndarray, seed: int = 0) -> pd.DataFrame:
     the sequence's first N/2 points, so the indices at N/2 are those of the first half of the rows.
     Per index: ``*_spans_zero`` when its interval contains 0 (not distinguishable from no effect),
     ``*_moved`` when it changed by more than its half-width between N/2 and N (not converged).
+    ``first_order_above_total`` (S_i > S_Ti) and ``first_order_sum_above_one`` (sum S_i > 1) flag what exact
+    indices cannot show: the design has not converged.
     ``rank`` orders the inputs by total index; ``ranking_resolved`` is False (the ranking is "not
     resolved") when the intervals of the two largest totals overlap.
     """
@@ -77,6 +79,9 @@ def sobol_table(problem, y: np.ndarray, seed: int = 0) -> pd.DataFrame:
         table[f"{key}_spans_zero"] = ~((value - width > 0.0) | (value + width < 0.0))
         # not converged: moved by more than the half-width (or the half-width itself is unknown)
         table[f"{key}_moved"] = ~(np.abs(value - table[f"{key}_at_half_n"]) <= width)
+    # impossible for exact indices (S_i <= S_Ti, sum S_i <= 1): estimates that show either have not converged
+    table["first_order_above_total"] = table["first_order"] > table["total"]
+    table["first_order_sum_above_one"] = bool(table["first_order"].sum() > 1.0)
     order = np.argsort(-table["total"].to_numpy(), kind="stable")
     table["rank"] = np.empty(d, dtype=np.int64)
     table.loc[table.index[order], "rank"] = np.arange(1, d + 1)
@@ -173,7 +178,9 @@ def _flags_text(r) -> str:
     """The flags of one Sobol row: which index spans zero, which moved between N/2 and N."""
     flags = [text for flag, text in ((r.first_order_spans_zero, "first order spans 0"),
                                      (r.first_order_moved, "first order moved"),
-                                     (r.total_spans_zero, "total spans 0"), (r.total_moved, "total moved")) if flag]
+                                     (r.total_spans_zero, "total spans 0"), (r.total_moved, "total moved"),
+                                     (getattr(r, "first_order_above_total", False), "first order above total"))
+             if flag]
     return ", ".join(flags)
 
 
@@ -205,6 +212,13 @@ def markdown(table: pd.DataFrame) -> str:
             lines.append(f"The first-order indices sum to {fmt(sub['first_order'].sum(), 2)}, the totals to "
                          f"{fmt(sub['total'].sum(), 2)} (both 1 for an additive response; totals far above 1 with "
                          "first orders near 0: interactions, or a response too rough for this N).")
+            above = [r.input for r in sub.itertuples() if getattr(r, "first_order_above_total", False)]
+            if above or bool(sub.get("first_order_sum_above_one", pd.Series([False])).iloc[0]):
+                why = ([f"first order above total for {', '.join(above)}"] if above else []) + (
+                    ["first orders summing above 1"] if sub["first_order"].sum() > 1.0 else [])
+                lines.append(f"**Not converged**: {' and '.join(why)}, which exact indices cannot show "
+                             "(S_i <= S_Ti, sum S_i <= 1); more base samples are needed before these indices are "
+                             "read.")
         else:
             sub = sub.sort_values("correlation_ratio", ascending=False)
             lines.append(f"**{law}, {output} error** (standardised regression coefficients, linear R^2 "

@@ -8,6 +8,9 @@ import numpy as np
 import pandas as pd
 
 from entryguide.core.layout import STATUS_NAMES
+from entryguide.flight.deploy import ELLIPSE_KEYS, deploy_ellipse
+
+ELLIPSE_LEVEL = 0.99  #: the deploy ellipse's probability (MSL's and Mars 2020's landing ellipses are 99 %)
 
 QUANTITIES = {"downrange_error_km": "Downrange error (km)", "altitude_error_km": "Altitude error (km)"}
 #: statistics of |error|, beside the signed ones (the paper's Table 3 minima look like |error|)
@@ -18,22 +21,35 @@ BOUND_QUANTITIES = {
     "downrange_excess_km": "Downrange miss beyond the bound (km)",
     "altitude_residual_km": "Altitude error minus the floor (km)",
     "downrange_bound_km": "Downrange bound (km)",
-    "downrange_loop_excess_km": "Downrange miss beyond the loop's bound (km)",
-    "downrange_loop_bound_km": "Downrange bound of the loop (km)",
+    "downrange_beyond_loop_reach_km": "Downrange miss beyond the loop's reach (km)",
+    "downrange_loop_reach_km": "Downrange reach of the loop at the lift extremes (km)",
     "altitude_floor_km": "Altitude floor (km)",
 }
 #: the lateral channel (crossrange at V_f from the entry-to-target great circle; bank reversals)
 LATERAL_QUANTITIES = {"crossrange_km": "Crossrange (km)", "abs_crossrange_km": "Absolute crossrange (km)",
                       "reversals": "Bank reversals"}
-#: the miss as a distance to the target at V_f (entryguide.flight.simulate.target_distances_km: the great-circle range,
-#: positive when short, and the signed distance from the entry-to-target great circle); present in newer runs tables
-TARGET_QUANTITIES = {"range_to_target_km": "Range to the target (km)",
-                     "abs_range_to_target_km": "Absolute range to the target (km)"}
+#: where the runs ended relative to the target (entryguide.flight.target): past it along the track, and the distance
+TARGET_QUANTITIES = {"along_track_miss_km": "Along-track miss (km)",
+                     "abs_along_track_miss_km": "Absolute along-track miss (km)",
+                     "miss_distance_km": "Miss distance (km)"}
+#: with [navigation] on: the navigated minus the true state at the end (entryguide.flight.simulate.navigation_errors)
+NAVIGATION_QUANTITIES = {"nav_position_error_km": "Navigation position error (km)",
+                         "nav_along_track_error_km": "Navigation along-track error (km)",
+                         "nav_crossrange_error_km": "Navigation crossrange error (km)",
+                         "nav_altitude_error_km": "Navigation altitude error (km)",
+                         "nav_speed_error_ms": "Navigation speed error (m/s)"}
 #: loads and heating over the flight (entryguide.flight.simulate.terminal_table): what structures and thermal protection see
 LOAD_QUANTITIES = {"peak_decel_g": "Peak deceleration (Earth g)", "peak_dynamic_pressure_kpa": "Peak dynamic pressure (kPa)",
                    "peak_heat_rate_wcm2": "Peak heat rate (W/cm^2)", "heat_load_jcm2": "Heat load (J/cm^2)"}
-#: the state at the end against the parachute deploy box (entryguide.flight.deploy)
-DEPLOY_QUANTITIES = {"mach_final": "Mach at V_f", "dynamic_pressure_final_pa": "Dynamic pressure at V_f (Pa)"}
+#: when and where the loads peak
+LOAD_TIMES = {"t_peak_decel_s": "Time of peak deceleration (s)",
+              "t_peak_dynamic_pressure_s": "Time of peak dynamic pressure (s)",
+              "h_peak_dynamic_pressure_km": "Altitude of peak dynamic pressure (km)",
+              "t_peak_heat_rate_s": "Time of peak heat rate (s)", "h_peak_heat_rate_km": "Altitude of peak heat rate (km)"}
+#: the state at deploy against the parachute deploy box (entryguide.flight.deploy)
+DEPLOY_QUANTITIES = {"mach_final": "Mach at deploy", "dynamic_pressure_final_pa": "Dynamic pressure at deploy (Pa)",
+                     "h_final_km": "Altitude at deploy (km)", "v_final_kms": "Speed at deploy (km/s)",
+                     "t_final_s": "Time of deploy (s)"}
 STATISTICS = {
     "min": "Minimum",
     "max": "Maximum",
@@ -51,6 +67,10 @@ TAIL_PERCENTILES = {"p01": 1.0, "p99": 99.0, "p00135": 0.135, "p99865": 99.865}
 TAIL_LABELS = {"p01": "1st percentile", "p99": "99th percentile", "p00135": "0.135th percentile (3-sigma low)",
                "p99865": "99.865th percentile (3-sigma high)"}
 CI_LEVEL = 0.95  #: confidence level of the percentile intervals
+#: the tails given only where the runs pin them (both interval ends inside the sample): a 3-sigma point of fewer
+#: runs is an interpolation between the last two values.  The 1st and 99th percentiles are Table 3's sample
+#: percentiles too, always given, their intervals saying when an end is open.
+PINNED_ONLY = ("p00135", "p99865")
 
 
 def describe(values: np.ndarray) -> dict[str, float]:
@@ -128,19 +148,65 @@ def binomial_cdf(n: int, p: float) -> tuple[int, np.ndarray]:
     return first, np.cumsum(np.exp(log_pmf(np.arange(first, last + 1, dtype=float))))
 
 
+@functools.lru_cache(maxsize=64)
+def runs_for_closed_interval(percent: float, level: float = CI_LEVEL) -> int:
+    """The fewest values whose :func:`percentile_interval` of the ``percent``-th percentile is closed at both ends
+    (99.865th at 95 %: 2731; 99th: 368).  Fewer values leave an end beyond the sample: the percentile is not pinned."""
+    def closed(n: int) -> bool:
+        r, s = _order_ranks(n, percent / 100.0, level)
+        return r >= 1 and s <= n
+
+    high = 2
+    while not closed(high):  # closedness grows with n: bracket, then bisect
+        high *= 2
+    low = high // 2
+    while high - low > 1:
+        mid = (low + high) // 2
+        low, high = (low, mid) if closed(mid) else (mid, high)
+    return high
+
+
 def tails(values: np.ndarray) -> dict[str, float]:
-    """The tail percentiles of :data:`TAIL_PERCENTILES` with their :data:`CI_LEVEL` intervals."""
+    """The tail percentiles of :data:`TAIL_PERCENTILES` with their :data:`CI_LEVEL` intervals.
+
+    A 3-sigma point (:data:`PINNED_ONLY`) whose interval is open on a side (too few values:
+    :func:`runs_for_closed_interval`) has no point value (nan): interpolating between the last two values would
+    present as the tail what the runs do not show.
+    """
     v = np.sort(np.asarray(values, dtype=float))
     out = {}
     for key, percent in TAIL_PERCENTILES.items():
-        out[key] = float(np.percentile(v, percent)) if v.size else float("nan")
-        out[f"{key}_ci_low"], out[f"{key}_ci_high"] = percentile_interval(v, percent, presorted=True)
+        low, high = percentile_interval(v, percent, presorted=True)
+        pinned = v.size > 0 and (key not in PINNED_ONLY or (math.isfinite(low) and math.isfinite(high)))
+        out[key] = float(np.percentile(v, percent)) if pinned else float("nan")
+        out[f"{key}_ci_low"], out[f"{key}_ci_high"] = low, high
     return out
+
+
+def tail_text(row, key: str, digits: int = 4) -> str:
+    """A tail percentile of a summary row with its interval, or, for a 3-sigma point (:data:`PINNED_ONLY`),
+    "needs at least N runs" where the runs do not pin it."""
+    low, high = row[f"{key}_ci_low"], row[f"{key}_ci_high"]
+    if math.isnan(low):
+        return "nan"  # no values at all
+    if key in PINNED_ONLY and (math.isinf(low) or math.isinf(high)):  # (an older summary kept the point value)
+        return f"needs at least {runs_for_closed_interval(TAIL_PERCENTILES[key])} runs"
+    return f"{fmt(row[key], digits)} {interval_text(low, high, digits)}"
+
+
+def tails_note(n_runs: int) -> str:
+    """What the tails of ``n_runs`` runs pin: the sentence beside every tail table."""
+    need = runs_for_closed_interval(TAIL_PERCENTILES["p99865"])
+    pinned = "pin" if n_runs >= need else "do not pin"
+    return (f"Order-statistic intervals at {CI_LEVEL * 100:.0f} % (distribution-free). The 0.135th and 99.865th "
+            f"percentiles are a normal's 3-sigma points; their intervals close from {need} runs on, so these "
+            f"{n_runs} runs {pinned} them, and where they do not, the runs they need are given instead. An end "
+            f"*above the sample* (or below it) is one these runs do not pin.")
 
 
 def quantity_values(runs: pd.DataFrame, quantity: str) -> np.ndarray:
     """The values of a summary quantity: a column, or |column| for the ``abs_`` quantities."""
-    if quantity in ABS_QUANTITIES or quantity in ("abs_crossrange_km", "abs_range_to_target_km"):
+    if quantity.startswith("abs_"):
         return np.abs(runs[quantity[len("abs_"):]].to_numpy(dtype=float))
     return runs[quantity].to_numpy(dtype=float)
 
@@ -152,7 +218,9 @@ def summary_quantities(columns) -> list[str]:
     return (list(QUANTITIES) + list(ABS_QUANTITIES) + [q for q in BOUND_QUANTITIES if q in cols]
             + [q for q in LATERAL_QUANTITIES if q.replace("abs_", "") in cols]
             + [q for q in TARGET_QUANTITIES if q.replace("abs_", "") in cols]
-            + [q for q in LOAD_QUANTITIES if q in cols] + [q for q in DEPLOY_QUANTITIES if q in cols])
+            + [q for q in LOAD_QUANTITIES if q in cols] + [q for q in LOAD_TIMES if q in cols]
+            + [q for q in DEPLOY_QUANTITIES if q in cols]
+            + [q for q in NAVIGATION_QUANTITIES if q in cols])
 
 
 def summary_columns(columns) -> list[str]:
@@ -168,6 +236,8 @@ def summary_table(runs: pd.DataFrame, laws: list[str] | None = None) -> pd.DataF
     outside) that end inside the deploy box ``[targets.deploy]``, nan without the column.
     ``unreachable_share`` is the share of the law's runs whose draw cannot reach the target
     downrange with any bank history (nonzero ``downrange_bound_km``), nan without bounds.
+    The ``ellipse_*`` columns (:data:`entryguide.flight.deploy.ELLIPSE_KEYS`) are the law's 99 % deploy ellipse of
+    its ok runs' (along-track miss, crossrange), nan without those columns.
     """
     return summary_of_batches([runs], laws or list(dict.fromkeys(runs["law"])), list(runs.columns))
 
@@ -201,11 +271,14 @@ def summary_of_batches(batches, laws: list[str], columns: list[str]) -> pd.DataF
     for law in laws:
         unreachable = n_unreachable[law] / n[law] if with_bounds and n[law] else float("nan")
         in_box = n_in_box[law] / n[law] if with_box and n[law] else float("nan")
+        joined = {q: np.concatenate(values[(law, q)]) if values[(law, q)] else np.zeros(0) for q in quantities}
+        ellipse = (deploy_ellipse(joined["along_track_miss_km"], joined["crossrange_km"], ELLIPSE_LEVEL)
+                   if {"along_track_miss_km", "crossrange_km"} <= set(joined) else dict.fromkeys(ELLIPSE_KEYS, np.nan))
         for q in quantities:
-            v = np.concatenate(values[(law, q)]) if values[(law, q)] else np.zeros(0)
+            v = joined[q]
             rows.append({"law": law, "quantity": q, "n_runs": n[law], **describe(v), **tails(v),
                          **{f"n_{s}": counts[law][s] for s in CAMPAIGN_STATUSES}, "unreachable_share": unreachable,
-                         "in_deploy_box_share": in_box})
+                         "in_deploy_box_share": in_box, **ellipse})
     return pd.DataFrame(rows)
 
 
@@ -242,10 +315,10 @@ def tails_markdown(summary: pd.DataFrame, quantities=ABS_QUANTITIES) -> str:
     for law in laws:
         for q, label in quantities.items():
             row = _row(summary, law, q)
-            cells = [f"{fmt(row[k])} {interval_text(row[f'{k}_ci_low'], row[f'{k}_ci_high'])}" for k in TAIL_PERCENTILES]
+            cells = [tail_text(row, k) for k in TAIL_PERCENTILES]
             lines.append(f"| {law_heading(law)} | {label} | " + " | ".join(cells) + " |")
-    return ("Order-statistic intervals (distribution-free): an end *above the sample* means the runs do not pin the "
-            "percentile on that side; 1000 runs leave the 99.865th percentile's upper end open.\n\n" + "\n".join(lines))
+    n_ok = int(summary["n_ok"].min()) if len(summary) else 0
+    return tails_note(n_ok) + "\n\n" + "\n".join(lines)
 
 
 def deploy_markdown(summary: pd.DataFrame) -> str:
@@ -258,6 +331,21 @@ def deploy_markdown(summary: pd.DataFrame) -> str:
         lines.append(f"| {law_heading(law)} | {m['in_deploy_box_share'] * 100:.1f} % | {fmt(m['p01'], 3)} | "
                      f"{fmt(m['median'], 3)} | {fmt(m['p99'], 3)} | {fmt(q['p01'], 1)} | {fmt(q['median'], 1)} | "
                      f"{fmt(q['p99'], 1)} |")
+    return "\n".join(lines)
+
+
+def ellipse_markdown(summary: pd.DataFrame) -> str:
+    """Markdown: per law, the 99 % deploy ellipse of the end points (along-track, crossrange) of its ok runs."""
+    laws = list(dict.fromkeys(summary["law"]))
+    lines = [f"{ELLIPSE_LEVEL * 100:g} % ellipse of the end points (sample covariance, chi-square with 2 degrees of "
+             "freedom):\n", "| Law | centre along (km) | centre cross (km) | semi-major (km) | semi-minor (km) | "
+             "major axis from along-track (deg) | area (km^2) | runs inside |", "|---|" + "---:|" * 7]
+    for law in laws:
+        r = _row(summary, law, "along_track_miss_km")
+        lines.append(f"| {law_heading(law)} | {fmt(r['ellipse_center_along_km'], 3)} | "
+                     f"{fmt(r['ellipse_center_cross_km'], 3)} | {fmt(r['ellipse_semi_major_km'], 3)} | "
+                     f"{fmt(r['ellipse_semi_minor_km'], 3)} | {fmt(r['ellipse_orientation_deg'], 1)} | "
+                     f"{fmt(r['ellipse_area_km2'], 3)} | {r['ellipse_share_inside'] * 100:.1f} % |")
     return "\n".join(lines)
 
 
@@ -291,7 +379,7 @@ def bounds_markdown(summary: pd.DataFrame) -> str:
 def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") -> str:
     """The whole summary.md: Table 3 layout over ``ok`` runs (signed and |error|), the bounds, status counts."""
     text = (
-        f"# {title}\n\nStatistics over the runs that reached V_f (status `ok`); "
+        f"# {title}\n\nStatistics over the runs whose parachute trigger fired (status `ok`); "
         "errors are final minus target (downrange 723.32 km, altitude 10 km by default).\n\n"
         + table3_markdown(summary)
         + "\n\n## Statistics of the absolute errors\n\n"
@@ -300,16 +388,22 @@ def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") 
     text += "\n\n## Tails\n\n" + tails_markdown(summary)
     if "abs_crossrange_km" in set(summary["quantity"]):
         text += "\n\n## Lateral channel\n\n" + table3_markdown(summary, LATERAL_QUANTITIES)
-    if "abs_range_to_target_km" in set(summary["quantity"]):
-        text += ("\n\n## Distance to the target\n\nGreat-circle range from the position at V_f to the target "
-                 "(`range_to_target_km`, positive when short; the downrange error compares the flown track length "
-                 "instead).\n\n" + table3_markdown(summary, TARGET_QUANTITIES))
+    if "abs_along_track_miss_km" in set(summary["quantity"]):
+        text += ("\n\n## Where the flight ended relative to the target\n\nAlong the entry-to-target great circle, "
+                 "positive past the target (`along_track_miss_km`), and the great-circle distance to it "
+                 "(`miss_distance_km`); the downrange error compares the flown track length instead "
+                 "(entryguide.flight.target).\n\n" + table3_markdown(summary, TARGET_QUANTITIES)
+                 + "\n\n" + ellipse_markdown(summary))
+    if "nav_position_error_km" in set(summary["quantity"]):
+        text += ("\n\n## Navigation at the end\n\nThe navigated minus the true state where the flight ended.\n\n"
+                 + table3_markdown(summary, NAVIGATION_QUANTITIES))
     if "peak_decel_g" in set(summary["quantity"]):
         text += ("\n\n## Loads and heating\n\nPeak sensed deceleration, dynamic pressure and stagnation-point "
                  "convective heat rate (Sutton-Graves) over the flight, and the heat load.\n\n"
                  + table3_markdown(summary, LOAD_QUANTITIES) + "\n\n" + tails_markdown(summary, LOAD_QUANTITIES))
     if "mach_final" in set(summary["quantity"]):
-        text += ("\n\n## Parachute deploy box\n\nThe state at the end against `[targets.deploy]` "
+        text += ("\n\n## Parachute deploy box\n\nThe state at deploy against `[targets.deploy]`, Mach in the flown "
+                 "atmosphere's own temperature "
                  "(entryguide.flight.deploy); the share counts every run, a run that does not end ok being outside.\n\n"
                  + deploy_markdown(summary))
     if "downrange_excess_km" in set(summary["quantity"]):

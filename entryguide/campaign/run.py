@@ -44,7 +44,7 @@ from entryguide.campaign.store import (
     store_law_part,
     trajectory_part_path,
 )
-from entryguide.config.model import Setup
+from entryguide.config.model import Setup, bounds_flown
 from entryguide.config.parse import as_config
 from entryguide.errors import CampaignInterrupted, ConfigError
 from entryguide.flight import aside
@@ -139,7 +139,7 @@ def _run(plan: Plan, folder: Path, choice: backends.BackendChoice, resume: bool,
     else:
         check_new_folder(folder)
     config = plan.config
-    aside.expect(plan.laws, bounds=config.montecarlo.bounds)  # a cold start compiles them beside the loop
+    aside.expect(plan.laws, bounds=bounds_flown(config))  # a cold start compiles them beside the loop
     # a configuration without a reference fails here, before any output
     setup, reference, draws, inputs = campaign_inputs(config)
     traj_step = config.montecarlo.trajectory_step_s if plan.save_trajectories else None
@@ -189,7 +189,7 @@ def _left_to_fly(plan: Plan, folder: Path, resume: bool, source: Path | None, tr
                 return True
         return False
 
-    todo = [(None, a, b) for a, b in plan.bound_chunks if plan.config.montecarlo.bounds and not done(None, a, b)]
+    todo = [(None, a, b) for a, b in plan.bound_chunks if bounds_flown(plan.config) and not done(None, a, b)]
     todo += [(law, a, b) for law in plan.laws for a, b in plan.chunks() if not done(law, a, b)]
     return todo, copies
 
@@ -200,7 +200,7 @@ def _compile(plan: Plan, setup: Setup, reference: Reference, inputs: RunInputs) 
     for law in plan.laws:
         fly_many(setup, registry.get(law), inputs[:1], reference)
         law_table(setup, registry.get(law), reference)
-    if plan.config.montecarlo.bounds:
+    if bounds_flown(plan.config):
         aside.join(aside.BOUNDS)
         bd.fly_bounds(setup, reference, inputs[:1])
 
@@ -212,7 +212,7 @@ def _fly_tasks(backend, ctx: ChunkContext, tasks: list, plan: Plan, folder: Path
     from tqdm import tqdm  # the progress bar loads here: a campaign with nothing left to fly needs none
 
     runs = len(plan.laws) * plan.runs
-    bounds = plan.runs if plan.config.montecarlo.bounds else 0
+    bounds = plan.runs if bounds_flown(plan.config) else 0
     left = sum(t.stop - t.start for t in tasks)
     tqdm.monitor_interval = 0  # no monitor thread in the parent before workers are forked
     what = f"{runs} law runs" + (f" + {bounds} draws' bounds" if bounds else "")

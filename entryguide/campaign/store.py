@@ -35,7 +35,7 @@ import pyarrow as pa
 
 from entryguide.analysis.stats import summary_columns, summary_markdown, summary_of_batches
 from entryguide.campaign.plan import Plan, plan_with
-from entryguide.config.model import Config, Setup
+from entryguide.config.model import Config, Setup, bounds_flown
 from entryguide.config.parse import config_to_dict
 from entryguide.errors import CampaignError, excerpt, option
 from entryguide.flight import bounds as bd
@@ -319,7 +319,7 @@ def assemble_runs(plan: Plan, folder: Path):
         if not (np.array_equal(table.column("run").to_numpy(), np.arange(start, stop))
                 and set(table.column("law").unique().to_pylist()) == {law}):
             raise CampaignError(f"{path} does not hold runs {start}-{stop - 1} of {law}; {hint}")
-        if not plan.config.montecarlo.bounds:
+        if not bounds_flown(plan.config):
             return table
         a, b = plan.bound_chunk_of(start, stop)
         bounds_path = bounds_part_path(folder, a, b)

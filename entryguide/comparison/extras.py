@@ -28,6 +28,7 @@ from entryguide.plugin.study import ExtrasContext
 NOMINAL_DIR = "nominal"
 REFERENCE = "reference"  #: nominal/reference.parquet: the reference bank history flown open loop
 IDEAL_LOOP = "ideal_loop"  #: variants/ideal_loop.parquet: the campaign's laws in the ideal loop, same draws
+OTHER_TRIGGER = "other_trigger"  #: variants/other_trigger.parquet: the laws with the other parachute trigger
 
 
 def store_nominal(folder: Path, setup: Setup, laws: list[str]) -> None:
@@ -79,6 +80,25 @@ def store_ideal_loop(folder: Path, config, fingerprint: str, workers: int = 1) -
     store_variants(folder, flown, variants, nominal, fingerprint, name=IDEAL_LOOP)
 
 
+def other_trigger(setup: Setup) -> str:
+    """The parachute trigger a comparison flies beside the campaign's ([targets.deploy] compare_triggers)."""
+    return "range" if setup.targets.deploy.trigger == "velocity" else "velocity"
+
+
+def store_other_trigger(folder: Path, config, fingerprint: str, workers: int = 1) -> None:
+    """Fly the campaign's laws with the other parachute trigger on the same draws (Dutta & Way's comparison)."""
+    from dataclasses import replace
+
+    setup, reference, draws, inputs = variant_inputs(config)
+    trigger = other_trigger(config.setup)
+    box = replace(config.setup.targets.deploy, trigger=trigger)
+    variants = [Variant(law, f"{law}, {trigger} trigger", law, {"targets": {"deploy": box}},
+                        note=f"targets.deploy.trigger = {trigger!r}") for law in config.montecarlo.laws]
+    flown = fly_variants(variants, setup, reference, draws, inputs, workers)
+    nominal = fly_variant_nominals(variants, config.setup, reference)
+    store_variants(folder, flown, variants, nominal, fingerprint, name=OTHER_TRIGGER)
+
+
 def tuning_laws(laws) -> list[str]:
     """The laws a comparison tunes: those that declare knobs (``Law.tuning``), when there are at least two of them
     (one law alone has nothing to be compared with at equal tuning)."""
@@ -119,6 +139,10 @@ def extra_steps(folder: Path, plan, studies=()) -> list[tuple[str, str, Callable
                           "ideal loop",
                           lambda workers, say: store_tuning(folder, config, plan.fingerprint, tuned, workers, say,
                                                             loop=ideal_loop_changes(), name=TUNING_IDEAL_LOOP)))
+    if config.setup.targets.deploy.compare_triggers:
+        steps.append((OTHER_TRIGGER, f"the other parachute trigger: every law with the {other_trigger(config.setup)} "
+                      "trigger, on the same draws",
+                      lambda workers, say: store_other_trigger(folder, config, plan.fingerprint, workers)))
     for study in studies:
         if study.applies(laws):
             steps.append((f"study:{study.name}", f"{study.title or study.name}: its extra flights",

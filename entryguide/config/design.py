@@ -1,16 +1,18 @@
 """A campaign's design: its draw dimensions, and the run counts a Saltelli design can have."""
 from __future__ import annotations
 
-from entryguide.config.model import DISPERSED, Config
+from entryguide.config.model import DISPERSED, Config, navigation_draws
 
 
 def dimensions(config: Config) -> list[str]:
-    """Names of a campaign's draw dimensions, in order: dispersions, then atmosphere, then noise."""
+    """Names of a campaign's draw dimensions, in order: dispersions, then atmosphere, then noise, then the
+    navigation's knowledge errors (last: switching navigation on changes no other draw)."""
     dims = [d.name for d in DISPERSED if d.name in config.dispersions]
     if config.atmosphere.model != "none":
         dims.append("atmosphere")
     if config.sensors.noisy:
         dims.append("noise")
+    dims.extend(d.name for d in navigation_draws(config.setup.navigation))
     return dims
 
 

@@ -64,20 +64,53 @@ class EntryState:
     heading_deg: float = spec(90.0, -360.0, 360.0, "deg", doc="from north, clockwise (90: due east)")
 
 
+TRIGGERS = ("velocity", "range")
+TRIGGER_WINDOWS = ("speed", "mach", "dynamic_pressure")
+
+
 @dataclass(frozen=True)
 class DeployBox:
-    """The parachute deploy box at V_f ([targets.deploy]): Mach, dynamic pressure and altitude a run must end in.
+    """The parachute deploy ([targets.deploy]): what fires it, and the box of Mach, dynamic pressure and altitude a
+    run must deploy in.
 
-    Defaults: MSL's supersonic-parachute deploy constraints, Mach 1.1 to 2.2 and 250 to 850 Pa (Way et al.,
-    "Mars Science Laboratory: Entry, Descent, and Landing System Performance", IEEE Aerospace Conference 2007);
-    the minimum altitude, 5 km, is this project's choice (time for the descent that follows), not MSL's.
+    The trigger: ``velocity`` (the paper: the flight ends at V_f) or ``range`` (Mars 2020: the navigated along-track
+    range to go reaches ``range_to_go_km``, inside a window of speed, Mach or dynamic pressure; at the window's low
+    edge whatever the range).  The window's defaults, 450-550 m/s about the paper's V_f = 503 m/s, Mach 1.8-2.2 and
+    500-850 Pa, are this project's choice, not a mission's.
+    Box defaults: MSL's supersonic-parachute deploy constraints, Mach 1.1 to 2.2 and 250 to 850 Pa (Way et al.,
+    "Mars Science Laboratory: Entry, Descent, and Landing System Performance", IEEE Aerospace Conference 2007),
+    Mach judged with the flown atmosphere's own temperature; the minimum altitude, 5 km, is this project's choice
+    (time for the descent that follows), not MSL's.
     """
 
-    mach_min: float = spec(1.1, 0.0, 100.0, "-", doc="lowest Mach at V_f")
-    mach_max: float = spec(2.2, 0.0, 100.0, "-", lo_open=True, doc="highest Mach at V_f")
-    dynamic_pressure_min_pa: float = spec(250.0, 0.0, 1e6, "Pa", doc="lowest dynamic pressure at V_f")
-    dynamic_pressure_max_pa: float = spec(850.0, 0.0, 1e6, "Pa", lo_open=True, doc="highest dynamic pressure at V_f")
-    altitude_min_km: float = spec(5.0, -10.0, 1000.0, "km", doc="lowest altitude at V_f")
+    mach_min: float = spec(1.1, 0.0, 100.0, "-", doc="lowest Mach at deploy")
+    mach_max: float = spec(2.2, 0.0, 100.0, "-", lo_open=True, doc="highest Mach at deploy")
+    dynamic_pressure_min_pa: float = spec(250.0, 0.0, 1e6, "Pa", doc="lowest dynamic pressure at deploy")
+    dynamic_pressure_max_pa: float = spec(850.0, 0.0, 1e6, "Pa", lo_open=True, doc="highest dynamic pressure at deploy")
+    altitude_min_km: float = spec(5.0, -10.0, 1000.0, "km", doc="lowest altitude at deploy")
+    trigger: str = spec("velocity", choices=TRIGGERS, doc="velocity: deploy at V_f (the paper); range: at the navigated "
+                        "along-track range to go, inside the window")
+    range_to_go_km: float = spec(0.0, -1000.0, 1000.0, "km", doc="range trigger: the along-track range to the target "
+                                 "at which it fires (0: over the target; > 0: short of it, for the parachute phase's "
+                                 "own flight)")
+    window: str = spec("speed", choices=TRIGGER_WINDOWS, doc="range trigger: what bounds it, speed, mach or "
+                       "dynamic_pressure (the vehicle's estimates from its model atmosphere)")
+    speed_min_ms: float = spec(450.0, 1.0, 20000.0, "m/s", doc="range trigger, speed window: deploy here at the latest")
+    speed_max_ms: float = spec(550.0, 1.0, 20000.0, "m/s", doc="range trigger, speed window: never above this speed")
+    mach_window_min: float = spec(1.8, 0.01, 100.0, "-", doc="range trigger, Mach window: deploy here at the latest")
+    mach_window_max: float = spec(2.2, 0.01, 100.0, "-", doc="range trigger, Mach window: never above this Mach")
+    dynamic_pressure_window_min_pa: float = spec(500.0, 0.0, 1e6, "Pa", doc="range trigger, dynamic-pressure window: "
+                                                 "deploy here at the latest (q falling)")
+    dynamic_pressure_window_max_pa: float = spec(850.0, 0.0, 1e6, "Pa", lo_open=True, doc="range trigger, "
+                                                 "dynamic-pressure window: never above this")
+    compare_triggers: bool = spec(False, doc="compare-laws also flies every law with the other trigger on the same "
+                                  "draws, and the report sets them side by side")
+
+    def window_range(self) -> tuple[float, float]:
+        """The range trigger's window (low, high) in its own unit: m/s, -, or Pa."""
+        return {"speed": (self.speed_min_ms, self.speed_max_ms), "mach": (self.mach_window_min, self.mach_window_max),
+                "dynamic_pressure": (self.dynamic_pressure_window_min_pa,
+                                     self.dynamic_pressure_window_max_pa)}[self.window]
 
 
 @dataclass(frozen=True)
@@ -92,6 +125,29 @@ class Targets:
     skip_out_altitude_km: float = spec(126.1, 0.0, 2000.0, "km", lo_open=True, doc="skip-out above this altitude")
     time_limit_s: float = spec(1500.0, 1.0, 1e5, "s", doc="time limit")
     deploy: DeployBox = field(default_factory=DeployBox)
+
+
+@dataclass(frozen=True)
+class Navigation:
+    """What the vehicle knows of its state ([navigation]).
+
+    Off (the paper): the laws, the lateral logic and the trigger read the true state (with [sensors]' constant
+    navigation offsets, if any).  On: they read a state dead-reckoned from the entry state the vehicle is told
+    (the true one plus a knowledge error drawn per run, paired across laws) with the accelerometers of [sensors]
+    (scale factor, bias, the cycle's noise), an optional attitude knowledge error, and the modelled gravity; the
+    scores stay on the true state.  Default scales: MSL's pre-launch entry-state knowledge requirement, 2.8 km in
+    position and 2 m/s in velocity (Martin-Mur et al., "Mars Science Laboratory Navigation Results", 2012), read
+    here as the 3-sigma of each component (radial, along the heading, to its right): an interpretation, the
+    requirement does not say per component.
+    """
+
+    enabled: bool = spec(False, doc="dead-reckon the navigated state (false: the guidance reads the true state)")
+    position_error_km: float = spec(2.8, 0.0, 100.0, "km", doc="3-sigma of each component of the entry position "
+                                    "knowledge error (radial, along the heading, right of it)")
+    velocity_error_ms: float = spec(2.0, 0.0, 100.0, "m/s", doc="3-sigma of each component of the entry velocity "
+                                    "knowledge error")
+    attitude_error_deg: float = spec(0.0, 0.0, 5.0, "deg", doc="3-sigma about each axis of a constant attitude "
+                                     "knowledge error of the accelerometers (0: none)")
 
 
 @dataclass(frozen=True)
@@ -270,6 +326,39 @@ DISPERSED = (
               "navigation error of the flight-path angle the guidance uses"),
 )
 DISPERSED_BY_TABLE = {d.table: d for d in DISPERSED}
+
+
+@dataclass(frozen=True)
+class NavigationDraw:
+    """One component of the navigation's knowledge error, drawn per run (normal, sigma = its [navigation] scale / 3)."""
+
+    name: str
+    column: str  #: its runs.parquet column, in the scale's unit
+    slot: str  #: its kernel slot
+    scale: str  #: the [navigation] field whose value is its 3-sigma
+    si: float  #: the factor from the column's unit to the slot's SI unit
+
+
+#: the knowledge errors of a campaign with [navigation] enabled, in the order of their draw dimensions (after every
+#: other dimension: no other draw changes when navigation is switched on)
+NAVIGATION_DRAWS = (
+    NavigationDraw("nav_position_radial", "nav_entry_radial_error_km", "P_NAV_DR0", "position_error_km", 1e3),
+    NavigationDraw("nav_position_along", "nav_entry_along_error_km", "P_NAV_DX0", "position_error_km", 1e3),
+    NavigationDraw("nav_position_right", "nav_entry_right_error_km", "P_NAV_DY0", "position_error_km", 1e3),
+    NavigationDraw("nav_velocity_radial", "nav_entry_radial_speed_error_ms", "P_NAV_DVR", "velocity_error_ms", 1.0),
+    NavigationDraw("nav_velocity_along", "nav_entry_along_speed_error_ms", "P_NAV_DVX", "velocity_error_ms", 1.0),
+    NavigationDraw("nav_velocity_right", "nav_entry_right_speed_error_ms", "P_NAV_DVY", "velocity_error_ms", 1.0),
+    NavigationDraw("nav_attitude_roll", "nav_attitude_roll_error_deg", "P_NAV_ROLL", "attitude_error_deg", DEG),
+    NavigationDraw("nav_attitude_yaw", "nav_attitude_yaw_error_deg", "P_NAV_YAW", "attitude_error_deg", DEG),
+    NavigationDraw("nav_attitude_pitch", "nav_attitude_pitch_error_deg", "P_NAV_PITCH", "attitude_error_deg", DEG),
+)
+
+
+def navigation_draws(navigation: "Navigation") -> tuple:
+    """The knowledge-error components a set-up draws: none with navigation off, else those whose scale is > 0."""
+    if not navigation.enabled:
+        return ()
+    return tuple(d for d in NAVIGATION_DRAWS if getattr(navigation, d.scale) > 0.0)
 ATMOSPHERE_MODELS = ("none", "gauss-markov", "profiles")
 
 
@@ -355,6 +444,7 @@ class Setup:
     guidance: Guidance = field(default_factory=Guidance)
     actuator: Actuator = field(default_factory=Actuator)
     lateral: Lateral = field(default_factory=Lateral)
+    navigation: Navigation = field(default_factory=Navigation)
     laws: LawParameters = field(default_factory=LawParameters)
 
     def __getattr__(self, name):  # setup.nussbaum -> setup.laws.nussbaum
@@ -385,6 +475,16 @@ class Config:
     def __hash__(self):
         return hash((self.setup, tuple(sorted(self.dispersions.items())), self.montecarlo, self.atmosphere,
                      self.sensors))
+
+
+def bounds_flown(config: Config) -> bool:
+    """Whether a campaign flies the per-draw bounds: asked for ([montecarlo] bounds) and defined for its trigger.
+
+    The bounds are what the lift extremes reach at V_f (the velocity trigger).  Under the range trigger the flight
+    ends at the target range wherever its window allows, so the miss no bank history avoids shows instead as
+    deploys at the window's edge (``deploy_cause``); no bounds are flown.
+    """
+    return config.montecarlo.bounds and config.setup.targets.deploy.trigger == "velocity"
 
 
 def cos_bank_max(setup: Setup) -> float:

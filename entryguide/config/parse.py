@@ -31,6 +31,7 @@ from entryguide.config.model import (
     Guidance,
     Lateral,
     MonteCarlo,
+    Navigation,
     Numerics,
     Observer,
     Planet,
@@ -55,6 +56,7 @@ SETUP_SECTIONS = {
     "guidance": Guidance,
     "actuator": Actuator,
     "lateral": Lateral,
+    "navigation": Navigation,
 }
 #: one config section per configurable law, named like the law (the registry's)
 LAW_SECTIONS = {name: law_registry.get(name).parameters for name in law_registry.CONFIG_LAWS}
@@ -215,6 +217,7 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
                           f"dynamic_pressure_max_pa, got Mach [{box.mach_min:g}, {box.mach_max:g}], "
                           f"[{box.dynamic_pressure_min_pa:g}, {box.dynamic_pressure_max_pa:g}] Pa",
                           where("targets.deploy"))
+    check_trigger_window(box, setup, where)
     steps = setup.targets.time_limit_s / dt
     if steps > MAX_STEPS:
         raise ConfigError("numerics.step_s", f"targets.time_limit_s / step_s = {steps:.3g} steps; at most {MAX_STEPS:.0e} "
@@ -224,6 +227,25 @@ def validate_setup(setup: Setup, where=lambda section, key=None: "", mc_eps: flo
                           where("numerics", "record_step_s"))
     if setup.targets.speed_final_ms >= setup.entry.speed_kms * 1e3:
         raise ConfigError("targets.speed_final_ms", "must be below the entry speed", where("targets", "speed_final_ms"))
+
+
+WINDOW_KEYS = {"speed": ("speed_min_ms", "speed_max_ms"), "mach": ("mach_window_min", "mach_window_max"),
+               "dynamic_pressure": ("dynamic_pressure_window_min_pa", "dynamic_pressure_window_max_pa")}
+
+
+def check_trigger_window(box, setup: Setup, where) -> None:
+    """Each of the range trigger's windows must be a window (min < max), used or not; the speed window of a range
+    trigger must lie below the entry speed."""
+    for low_key, high_key in WINDOW_KEYS.values():
+        low, high = getattr(box, low_key), getattr(box, high_key)
+        if not low < high:
+            raise ConfigError(f"targets.deploy.{low_key}", f"must be below {high_key} = {high:g}, got {low:g}",
+                              where("targets.deploy", low_key))
+    high_key = WINDOW_KEYS[box.window][1]
+    high = box.window_range()[1]
+    if box.trigger == "range" and box.window == "speed" and high >= setup.entry.speed_kms * 1e3:
+        raise ConfigError(f"targets.deploy.{high_key}", f"must be below the entry speed "
+                          f"{setup.entry.speed_kms * 1e3:g} m/s, got {high:g}", where("targets.deploy", high_key))
 
 
 def check_design(config: Config, field: str, where: str = "") -> None:
@@ -354,6 +376,11 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None, chec
     config = Config(setup=setup, dispersions=dispersions, montecarlo=mc, atmosphere=atmosphere, sensors=sensors)
     if check_runs:
         check_design(config, "montecarlo.runs", loc.where("montecarlo", "runs"))
+    offsets = [name for name in ("altitude", "speed", "flight_path") if name in dispersions]
+    if setup.navigation.enabled and offsets:
+        raise ConfigError(f"sensors.{offsets[0]}", "a constant navigation error cannot be combined with [navigation] "
+                          "enabled = true (the dead-reckoned state carries the navigation errors); remove one",
+                          loc.where(f"sensors.{offsets[0]}"))
     noisy = sensors.drag_noise_ms2 > 0.0 or sensors.lift_noise_ms2 > 0.0
     if noisy and setup.guidance.cycle_s <= 0.0:
         raise ConfigError("sensors.drag_noise_ms2/lift_noise_ms2", "white noise needs a sampled law: set "

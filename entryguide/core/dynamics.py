@@ -109,31 +109,32 @@ def rotation_terms(r, lat, v, sin_gam, cos_gam, chi, omega):
 
 
 @njit
-def plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, prm, dy):
+def plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, prm, dy, at=0):
     """Eq. (4) plus the downrange rate ds/dt = v r0 cos(gamma)/r (Eq. 5, counted positive).
 
     Writes the N_PLANT derivatives into ``dy``; ``y`` in SI units and radians; ``drag``,
     ``lift``, ``g`` (Eq. 8) in m/s^2 and ``sin_gam``, ``cos_gam`` of y's flight-path angle,
-    as :func:`entryguide.core.loop.plant_truth` gives them.
+    as :func:`entryguide.core.loop.plant_truth` gives them.  ``at``: the first slot of the block
+    (0: the plant; :data:`~entryguide.core.layout.Y_NAV0`: the navigated state, which obeys the same equations).
     """
-    r = y[ly.Y_R]
-    lat = y[ly.Y_LAT]
-    v = y[ly.Y_V]
-    chi = y[ly.Y_HEADING]
+    r = y[at + ly.Y_R]
+    lat = y[at + ly.Y_LAT]
+    v = y[at + ly.Y_V]
+    chi = y[at + ly.Y_HEADING]
     cg = cos_gam
     sg = sin_gam
     sc = math.sin(chi)
     dr, dv, dgam, ds = longitudinal_derivatives(r, v, cg, sg, drag, lift, cos_bank, g, prm[ly.P_R0])
-    dy[ly.Y_R] = dr
-    dy[ly.Y_LON] = v * cg * sc / (r * math.cos(lat))  # Eq. (4b)
-    dy[ly.Y_LAT] = v * cg * math.cos(chi) / r  # Eq. (4c)
-    dy[ly.Y_V] = dv
-    dy[ly.Y_GAMMA] = dgam
-    dy[ly.Y_HEADING] = lift * sin_bank / (v * cg) + v * cg * sc * math.tan(lat) / r  # Eq. (4f)
-    dy[ly.Y_S] = ds
+    dy[at + ly.Y_R] = dr
+    dy[at + ly.Y_LON] = v * cg * sc / (r * math.cos(lat))  # Eq. (4b)
+    dy[at + ly.Y_LAT] = v * cg * math.cos(chi) / r  # Eq. (4c)
+    dy[at + ly.Y_V] = dv
+    dy[at + ly.Y_GAMMA] = dgam
+    dy[at + ly.Y_HEADING] = lift * sin_bank / (v * cg) + v * cg * sc * math.tan(lat) / r  # Eq. (4f)
+    dy[at + ly.Y_S] = ds
     omega = prm[ly.P_OMEGA]
     if omega != 0.0:  # a rotating planet (the paper's is not: its arithmetic is untouched)
         dv_rot, dgam_rot, dchi_rot = rotation_terms(r, lat, v, sg, cg, chi, omega)
-        dy[ly.Y_V] += dv_rot
-        dy[ly.Y_GAMMA] += dgam_rot
-        dy[ly.Y_HEADING] += dchi_rot
+        dy[at + ly.Y_V] += dv_rot
+        dy[at + ly.Y_GAMMA] += dgam_rot
+        dy[at + ly.Y_HEADING] += dchi_rot

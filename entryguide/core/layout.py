@@ -25,7 +25,11 @@ Y_BANK_SIGN = 9  # sign the lateral logic gives the bank (+1 or -1); changes onl
 Y_DEMAND_HELD = 10  # sampled guidance (cycle > 0): the cos(sigma) demand held until the next cycle, -
 Y_LAW0 = 11  # first state of the law's block; each law names its slots from here
 N_LAW_STATE = 12
-N_STATE = Y_LAW0 + N_LAW_STATE
+# the navigated state (dead reckoning, [navigation] enabled): N_PLANT slots laid out as the plant's, Y_NAV0 + Y_*
+Y_NAV0 = Y_LAW0 + N_LAW_STATE
+Y_NAV_NOISE_D = Y_NAV0 + N_PLANT  # the accelerometer's white noise of the current guidance cycle, held: drag, m/s^2
+Y_NAV_NOISE_L = Y_NAV_NOISE_D + 1  # lift axis, m/s^2
+N_STATE = Y_NAV_NOISE_L + 1
 
 # ---- parameter vector p ------------------------------------------------------
 P_R0 = 0  # reference radius, m
@@ -86,9 +90,43 @@ P_NOISE_SEED_LO = 53
 P_OMEGA = 54  # the planet's rotation rate, rad/s (0: non-rotating, the paper)
 P_NOSE_RADIUS = 55  # the vehicle's nose radius for the stagnation-point heating, m
 P_HEATING_K = 56  # Sutton-Graves constant of the atmosphere, kg^0.5/m (q = k sqrt(rho / r_n) V^3)
-P_LAW0 = 57  # first parameter of the law's block; each law names its slots from here
+# navigation ([navigation]): 1 to dead-reckon the navigated state from the entry knowledge and the accelerometers
+P_NAV_ENABLED = 57
+P_NAV_DR0 = 58  # entry-state knowledge error: radial (altitude), m
+P_NAV_DX0 = 59  # along the entry heading, m
+P_NAV_DY0 = 60  # to the right of it, m
+P_NAV_DVR = 61  # velocity: radial, m/s
+P_NAV_DVX = 62  # horizontal along the heading, m/s
+P_NAV_DVY = 63  # horizontal to the right, m/s
+P_NAV_ROLL = 64  # constant attitude knowledge error of the accelerometers' frame: about the velocity, rad
+P_NAV_PITCH = 65  # about the right axis, rad
+P_NAV_YAW = 66  # about the lift axis at zero bank, rad
+# the parachute trigger ([targets.deploy])
+P_TRIGGER = 67  # TRIGGER_VELOCITY: v reaches P_V_FINAL (the paper); TRIGGER_RANGE: the navigated range to go
+P_TRIGGER_WINDOW = 68  # what bounds a range trigger: WINDOW_SPEED (m/s), WINDOW_MACH (-) or WINDOW_DYN_PRESSURE (Pa)
+P_WINDOW_MIN = 69  # deploy here at the latest, in the window's unit
+P_WINDOW_MAX = 70  # never deploy above this, in the window's unit
+P_RANGE_TO_GO = 71  # the along-track range to go (to the target) at which the range trigger fires, m
+P_TARGET_X = 72  # the target's unit vector, planet-fixed, -
+P_TARGET_Y = 73
+P_TARGET_Z = 74
+P_ALONG_X = 75  # the along-track direction at the target (the entry-to-target great circle's), unit, -
+P_ALONG_Y = 76
+P_ALONG_Z = 77
+P_GAS_CONSTANT = 78  # specific gas constant of the atmosphere, J/(kg K)
+P_GAS_GAMMA = 79  # its ratio of specific heats, -
+P_ATM_TEMPERATURE = 80  # 1: a profile's hydrostatic temperatures (K) follow its density nodes at the tail of prm
+P_LAW0 = 81  # first parameter of the law's block; each law names its slots from here
 N_LAW_PARAM = 24
-N_PARAM = P_LAW0 + N_LAW_PARAM  # a density-ratio profile, when present, follows: prm[N_PARAM + i]
+N_PARAM = P_LAW0 + N_LAW_PARAM  # a density-ratio profile, when present, follows: prm[N_PARAM + i], then its
+# temperatures (P_ATM_TEMPERATURE): prm[N_PARAM + P_ATM_N + i]
+TRIGGER_VELOCITY = 0
+TRIGGER_RANGE = 1
+TRIGGERS = ("velocity", "range")  # [targets.deploy] trigger, by code
+WINDOW_SPEED = 0
+WINDOW_MACH = 1
+WINDOW_DYN_PRESSURE = 2
+WINDOWS = ("speed", "mach", "dynamic_pressure")  # [targets.deploy] window, by code
 
 # ---- sensed and derived quantities the guidance sees (vector ``meas``) -------
 M_R = 0  # navigated radius, m
@@ -124,7 +162,7 @@ REF_COS_BANK = 3  # cos of the reference bank, -
 N_REF = 4
 
 # ---- termination status ------------------------------------------------------
-STATUS_OK = 0  # reached v = V_final
+STATUS_OK = 0  # the parachute trigger fired (v = V_final, or the range trigger in its window)
 STATUS_GROUND = 1  # altitude reached 0
 STATUS_SKIP_OUT = 2  # altitude back above the entry interface
 STATUS_TIME_LIMIT = 3  # t exceeded the time limit
@@ -178,6 +216,13 @@ O_PEAK_DYN_PRESSURE = 11  # peak dynamic pressure rho V^2 / 2, Pa
 O_PEAK_HEAT_RATE = 12  # peak stagnation-point convective heat rate (Sutton-Graves), W/m^2
 O_HEAT_LOAD = 13  # its integral over the flight (trapezoid on the steps), J/m^2
 O_FINAL_DYN_PRESSURE = 14  # dynamic pressure at the end of the flight (V_f for a run that ends ok), Pa
-O_REVERSAL_T0 = 15  # times of the first MAX_REVERSALS reversals (nan: none), s
+O_T_PEAK_DYN_PRESSURE = 15  # time of the peak dynamic pressure, s
+O_H_PEAK_DYN_PRESSURE = 16  # its altitude, m
+O_T_PEAK_HEAT_RATE = 17  # time of the peak heat rate, s
+O_H_PEAK_HEAT_RATE = 18  # its altitude, m
+O_TEMPERATURE_FINAL = 19  # the flown atmosphere's temperature at the end (its own: isothermal or hydrostatic), K
+O_DEPLOY_CAUSE = 20  # what fired the trigger: an index of DEPLOY_CAUSES
+DEPLOY_CAUSES = ("velocity", "range", "window_low", "window_high")  # V_f; the range inside the window; its edges
+O_REVERSAL_T0 = 21  # times of the first MAX_REVERSALS reversals (nan: none), s
 O_Y0 = O_REVERSAL_T0 + MAX_REVERSALS  # then the N_STATE final states
 N_OUT = O_Y0 + N_STATE

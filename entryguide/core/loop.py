@@ -40,16 +40,18 @@ import numpy as np
 from entryguide._jit import njit
 from entryguide.core import layout as ly
 from entryguide.core.actuator import bank_derivatives, clip, switching_functions
-from entryguide.core.atmosphere import gravity, has_profile
+from entryguide.core.atmosphere import gravity, has_profile, plant_temperature
 from entryguide.core.contract import law_activate, law_command, law_cycle, law_derivatives, law_project
+from entryguide.core.deploy import trigger_cause, trigger_value
 from entryguide.core.drag import drag_rate_p_trig
 from entryguide.core.dynamics import aero_accelerations, aero_loads, plant_derivatives, rotation_terms
 from entryguide.core.hermite import hermite
 from entryguide.core.lateral import initial_sign, reversal_margin
+from entryguide.core.navigation import hold_cycle_noise, navigation_derivatives, navigation_start
 from entryguide.core.sensing import sense
 
 EVENT_NONE = -1
-EVENT_SPEED = 0  # v reaches V_final (terminal)
+EVENT_SPEED = 0  # the parachute trigger fires (terminal): v reaches V_final, or the range trigger in its window
 EVENT_GROUND = 1  # r reaches r0 (terminal)
 EVENT_ACTIVATION = 2  # sensed drag reaches the activation threshold
 EVENT_LATERAL = 3  # the lateral angle leaves the corridor: bank reversal (continuous law)
@@ -75,14 +77,15 @@ def guidance_cycle_s(prm):
 
 
 def features_flown(prm_batch) -> bool:
-    """Whether any run (row of ``prm_batch``) flies the sampled guidance, the actuator, the lateral logic or a profile.
+    """Whether any run (row of ``prm_batch``) flies the sampled guidance, the actuator, the lateral logic, a profile or
+    the navigation.
 
     Plain Python on the kernels' own Python source (``py_func``): it picks the loop to load, before any is.
     """
     cycle_s = getattr(guidance_cycle_s, "py_func", guidance_cycle_s)
     profiled = getattr(has_profile, "py_func", has_profile)
     return any(cycle_s(prm) > 0.0 or prm[ly.P_ACTUATOR] != 0.0 or prm[ly.P_LATERAL] != 0.0 or profiled(prm)
-               for prm in prm_batch)
+               or prm[ly.P_NAV_ENABLED] != 0.0 for prm in prm_batch)
 
 
 @njit(inline="always")
@@ -176,6 +179,8 @@ def closed_loop_rhs_body(t, y, prm, law, active, ref, tab, meas, held, dy, aux):
     if not sampled:
         law_derivatives(law, t, y, meas, prm, tab, dy, aux)
     plant_derivatives(y, drag, lift, g, sin_gam, cos_gam, cos_bank, sin_bank, prm, dy)
+    if FEATURES and prm[ly.P_NAV_ENABLED] != 0.0:  # dead reckoning on what the accelerometers sense
+        navigation_derivatives(y, meas[ly.M_DRAG], meas[ly.M_LIFT], cos_bank, sin_bank, sin_gam, cos_gam, prm, dy)
     if FEATURES and prm[ly.P_LATERAL] != 0.0 and not sampled:
         aux[ly.A_LAT_MARGIN] = reversal_margin(meas, sign, prm, aux)
     else:
@@ -228,7 +233,7 @@ def event_value(event, y, aux, prm):
     """Signed distance to an event surface at a point with diagnostics ``aux``."""
     # one exit: numba cannot prune the reference counting of array arguments across several returns
     if event == EVENT_SPEED:
-        value = y[ly.Y_V] - prm[ly.P_V_FINAL]
+        value = trigger_value(y, prm)
     elif event == EVENT_GROUND:
         value = y[ly.Y_R] - prm[ly.P_R0]
     elif event == EVENT_ACTIVATION:
@@ -449,6 +454,9 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     y[ly.Y_HEADING] += prm[ly.P_ENTRY_DHEADING]
     # a run that starts above the skip-out altitude (a dispersed entry altitude) skips out above its own start
     h_interface = max(h_interface, y[ly.Y_R] - prm[ly.P_R0])
+    navigated = FEATURES and prm[ly.P_NAV_ENABLED] != 0.0
+    if navigated:
+        navigation_start(y, prm)  # what the vehicle is told of its entry state
     # ---- initial state of the guidance: bank sign, held demand, activation, actuator
     closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, k1, aux)
     if lateral:
@@ -459,6 +467,8 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
         activate_feedback(t, y, prm, law, ref, tab, meas, held, k1, aux)
     if sampled:
         measure(t, y, prm, ref, np.int64(0), meas)  # the first cycle instant
+        if navigated:
+            hold_cycle_noise(y, prm, np.int64(0))
         if feedback and meas[ly.M_DRAG] >= prm[ly.P_ACTIVATION_DRAG]:
             active = 1
             t_act = 0.0
@@ -477,6 +487,8 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     peak_decel, peak_q, peak_heat = aero_loads(y[ly.Y_R], y[ly.Y_V], prm)
     dyn_pressure = peak_q
     t_peak_decel = t
+    t_peak_q = t_peak_heat = t
+    h_peak_q = h_peak_heat = y[ly.Y_R] - prm[ly.P_R0]
     heat_rate = peak_heat
     heat_load = 0.0
     full_steps = 0
@@ -503,7 +515,7 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
         if sampled and t_cycle < t + dt - TIME_TOL and t_cycle - t < h:
             event, h = EVENT_TIME, t_cycle - t
         for ev in range(EVENT_TIME):
-            if ev == EVENT_SPEED and y_new[ly.Y_V] > prm[ly.P_V_FINAL]:
+            if ev == EVENT_SPEED and trigger_value(y_new, prm) > 0.0:
                 continue
             if ev == EVENT_GROUND and y_new[ly.Y_R] > prm[ly.P_R0]:
                 continue
@@ -553,8 +565,10 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
         if decel > peak_decel:
             peak_decel = decel
             t_peak_decel = t
-        peak_q = max(peak_q, dyn_pressure)
-        peak_heat = max(peak_heat, heat_next)
+        if dyn_pressure > peak_q:
+            peak_q, t_peak_q, h_peak_q = dyn_pressure, t, y[ly.Y_R] - prm[ly.P_R0]
+        if heat_next > peak_heat:
+            peak_heat, t_peak_heat, h_peak_heat = heat_next, t, y[ly.Y_R] - prm[ly.P_R0]
         if not sampled and law_project(law, y, prm):
             closed_loop_rhs(t, y, prm, law, active, ref, tab, meas, held, k1, aux)
         if abs(aux[ly.A_MONITOR]) > max_monitor:
@@ -587,6 +601,8 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
         if sampled and t >= t_cycle - TIME_TOL:
             # a guidance-cycle instant: what is measured, activation, lateral logic, the law, then the hold
             measure(t, y, prm, ref, n_cycles, meas)
+            if navigated:
+                hold_cycle_noise(y, prm, n_cycles)
             if feedback and active == 0 and meas[ly.M_DRAG] >= prm[ly.P_ACTIVATION_DRAG]:
                 active = 1
                 t_act = t
@@ -637,6 +653,12 @@ def fly(y0, prm, law, ref, tab, dt, record_every, traj, out):
     out[ly.O_PEAK_HEAT_RATE] = peak_heat
     out[ly.O_HEAT_LOAD] = heat_load
     out[ly.O_FINAL_DYN_PRESSURE] = dyn_pressure
+    out[ly.O_T_PEAK_DYN_PRESSURE] = t_peak_q
+    out[ly.O_H_PEAK_DYN_PRESSURE] = h_peak_q
+    out[ly.O_T_PEAK_HEAT_RATE] = t_peak_heat
+    out[ly.O_H_PEAK_HEAT_RATE] = h_peak_heat
+    out[ly.O_TEMPERATURE_FINAL] = plant_temperature(y[ly.Y_R] - prm[ly.P_R0], prm)
+    out[ly.O_DEPLOY_CAUSE] = trigger_cause(y, prm)
     for i in range(n):
         out[ly.O_Y0 + i] = y[i]
     return n_rec

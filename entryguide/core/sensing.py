@@ -1,8 +1,9 @@
 """What the guidance sees: navigation, sensed accelerations and the reference at t.
 
 The plant flies the truth; the laws read only the vector ``meas`` filled here
-(slots ``M_*`` of :mod:`entryguide.core.layout`).  Navigation adds the run's
-constant errors to the radius, speed and flight-path angle; the accelerometers
+(slots ``M_*`` of :mod:`entryguide.core.layout`).  Navigation is the dead-reckoned state
+(:mod:`entryguide.core.navigation`, [navigation] enabled), or else the true one with the run's
+constant errors added to the radius, speed and flight-path angle; the accelerometers
 measure the dispersed plant's D and L with a scale error and a bias, and, at a
 guidance-cycle instant k (``noise_index`` k >= 0), white noise drawn from the run's
 seed and k alone (so a run's noise does not depend on anything else).  The laws
@@ -53,17 +54,26 @@ def sense(t, y, drag, lift, g_true, drag_rate_true, sin_gam, cos_gam, prm, ref, 
     cos_gam: of y's flight-path angle.  ``noise_index``: the guidance-cycle instant whose
     accelerometer noise applies (-1: none).
     """
-    nav_dr = prm[ly.P_NAV_DR]
-    nav_dgamma = prm[ly.P_NAV_DGAMMA]
-    r = y[ly.Y_R] + nav_dr
-    v = y[ly.Y_V] + prm[ly.P_NAV_DV]
-    gam = y[ly.Y_GAMMA] + nav_dgamma
-    g = g_true  # exact navigation in r and gamma: the plant's gravity and trigonometry
-    sin_nav, cos_nav = sin_gam, cos_gam
-    if nav_dr != 0.0:
+    nav = 0  # the block of y the vehicle's knowledge is read from: the true state, or the navigated one
+    if prm[ly.P_NAV_ENABLED] != 0.0:
+        nav = ly.Y_NAV0
+        r = y[nav + ly.Y_R]
+        v = y[nav + ly.Y_V]
+        gam = y[nav + ly.Y_GAMMA]
         g = gravity(r, prm[ly.P_MU])
-    if nav_dgamma != 0.0:
         sin_nav, cos_nav = math.sin(gam), math.cos(gam)
+    else:
+        nav_dr = prm[ly.P_NAV_DR]
+        nav_dgamma = prm[ly.P_NAV_DGAMMA]
+        r = y[ly.Y_R] + nav_dr
+        v = y[ly.Y_V] + prm[ly.P_NAV_DV]
+        gam = y[ly.Y_GAMMA] + nav_dgamma
+        g = g_true  # exact navigation in r and gamma: the plant's gravity and trigonometry
+        sin_nav, cos_nav = sin_gam, cos_gam
+        if nav_dr != 0.0:
+            g = gravity(r, prm[ly.P_MU])
+        if nav_dgamma != 0.0:
+            sin_nav, cos_nav = math.sin(gam), math.cos(gam)
     hs = prm[ly.P_HS]  # the guidance's model scale height, not the plant's
     drag_s = (1.0 + prm[ly.P_ACC_SCALE_D]) * drag + prm[ly.P_ACC_BIAS_D]
     lift_s = (1.0 + prm[ly.P_ACC_SCALE_L]) * lift + prm[ly.P_ACC_BIAS_L]
@@ -77,10 +87,10 @@ def sense(t, y, drag, lift, g_true, drag_rate_true, sin_gam, cos_gam, prm, ref, 
     meas[ly.M_R] = r
     meas[ly.M_V] = v
     meas[ly.M_GAMMA] = gam
-    meas[ly.M_S] = y[ly.Y_S]
-    meas[ly.M_LAT] = y[ly.Y_LAT]
-    meas[ly.M_LON] = y[ly.Y_LON]
-    meas[ly.M_HEADING] = y[ly.Y_HEADING]
+    meas[ly.M_S] = y[nav + ly.Y_S]
+    meas[ly.M_LAT] = y[nav + ly.Y_LAT]
+    meas[ly.M_LON] = y[nav + ly.Y_LON]
+    meas[ly.M_HEADING] = y[nav + ly.Y_HEADING]
     meas[ly.M_DRAG] = drag_s
     meas[ly.M_LIFT] = lift_s
     meas[ly.M_G] = g

@@ -28,12 +28,14 @@ the target lies between the two, the bound is 0; if lift up falls short it is th
   (continuous guidance, ideal actuator, no reversals, no minimum bank: bank exactly 0 and 180 deg;
   :func:`physical_setup`), with ``downrange_lift_up_km``, ``downrange_lift_down_km`` and their
   ``lift_up_status``, ``lift_down_status``.  What no bank history can remove.
-* ``downrange_loop_bound_km``, the **loop bound**: the same flights in the campaign's own loop
+* ``downrange_loop_reach_km``, the **loop's reach**: the same flights in the campaign's own loop
   (its guidance cycle, actuator, reversals and minimum-bank clamp: with ``configs/flight.toml``
   "full lift up" is the 15 deg the loop allows), with ``downrange_loop_lift_up_km``,
-  ``downrange_loop_lift_down_km``, ``loop_lift_up_status``, ``loop_lift_down_status``.  What no
-  law flown through this loop can remove.  In the paper's loop the two are the same flights (and
-  are flown once).
+  ``downrange_loop_lift_down_km``, ``loop_lift_up_status``, ``loop_lift_down_status``.  Not a
+  bound: the reversals these flights make, and the actuator's path, are theirs, and a law's own
+  differ (fewer reversals lose less lift), so a law can reach farther (a negative
+  ``downrange_beyond_loop_reach_km``).  It says what the loop's clamp, actuator and reversals cost
+  at the lift extremes.  In the paper's loop the two are the same flights (and are flown once).
 
 Full lift up is not exactly the range maximum: one switch from lift up to lift down at a speed
 v_s (a bang-bang history, searched over v_s by ``python scripts/bound_bang_bang.py --runs 1000
@@ -44,8 +46,8 @@ The physical bound is therefore the range maximum within ``BANG_BANG_GAIN_M`` (1
 the kilometre-scale misses it judges; ``tests/flight/test_bounds.py`` flies the search on the worst draw.
 
 ``downrange_excess_km = |downrange_error_km| - |downrange_bound_km|`` is the part of a law's miss
-that a better bank history could have removed, ``downrange_loop_excess_km`` (against
-``downrange_loop_bound_km``) the part a better law in this loop could have removed; ``altitude_residual_km = altitude_error_km -
+that a better bank history could have removed, ``downrange_beyond_loop_reach_km`` (against
+``downrange_loop_reach_km``) the miss beyond what the lift extremes reach in this loop (not a bound); ``altitude_residual_km = altitude_error_km -
 altitude_floor_km`` the part of the altitude error that better drag tracking could have removed.
 """
 from __future__ import annotations
@@ -62,14 +64,14 @@ from entryguide.plugin.registry import constant_bank_law
 
 LIFT_UP_DEG, LIFT_DOWN_DEG = 0.0, 180.0
 BANG_BANG_GAIN_M = 12.0  #: m: full lift up is the range maximum within this (one late switch: at most 11.6 m)
-#: the physical bound (the paper's ideal loop) and the loop bound (the campaign's loop)
+#: the physical bound (the paper's ideal loop) and the loop's reach (the campaign's loop)
 PHYSICAL_COLUMNS = ("downrange_lift_up_km", "lift_up_status", "downrange_lift_down_km", "lift_down_status",
                     "downrange_bound_km")
 LOOP_COLUMNS = ("downrange_loop_lift_up_km", "loop_lift_up_status", "downrange_loop_lift_down_km",
-                "loop_lift_down_status", "downrange_loop_bound_km")
+                "loop_lift_down_status", "downrange_loop_reach_km")
 BOUND_COLUMNS = ("altitude_floor_km", *PHYSICAL_COLUMNS, *LOOP_COLUMNS)
-DERIVED_COLUMNS = ("downrange_excess_km", "altitude_residual_km", "downrange_loop_excess_km")
-#: what a runs table needs for the bound statistics (campaigns flown before the loop bound have these only)
+DERIVED_COLUMNS = ("downrange_excess_km", "altitude_residual_km", "downrange_beyond_loop_reach_km")
+#: what a runs table needs for the bound statistics (campaigns flown before the loop's reach have these only)
 BASIC_BOUND_COLUMNS = ("altitude_floor_km", *PHYSICAL_COLUMNS, "downrange_excess_km", "altitude_residual_km")
 
 
@@ -179,8 +181,8 @@ def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[
     columns.
 
     The physical bound's flights are the plant's alone (:func:`fly_physical_extremes`, step-controlled); when
-    ``setup``'s loop is the ideal one (the paper's) they are also its loop bound (flown once).  A flight-like
-    loop's bound is flown through that loop (:func:`fly_lift_extremes`: its cycle, actuator, reversals, clamp).
+    ``setup``'s loop is the ideal one (the paper's) they are also its loop's reach (flown once).  A flight-like
+    loop's reach is flown through that loop (:func:`fly_lift_extremes`: its cycle, actuator, reversals, clamp).
     """
     ideal = physical_setup(setup)
     physical = fly_physical_extremes(ideal, factors)
@@ -196,7 +198,7 @@ def fly_bounds(setup: Setup, reference: Reference, factors: np.ndarray) -> dict[
         "loop_lift_up_status": loop["lift_up_status"],
         "downrange_loop_lift_down_km": loop["lift_down_km"],
         "loop_lift_down_status": loop["lift_down_status"],
-        "downrange_loop_bound_km": loop["bound_km"],
+        "downrange_loop_reach_km": loop["bound_km"],
     }
 
 
@@ -216,13 +218,13 @@ def join_bounds(part, bounds):
         part = part.append_column(key, bounds.column(key))
     miss = pc.abs(part.column("downrange_error_km"))
     excess = pc.subtract(miss, pc.abs(part.column("downrange_bound_km")))
-    loop_excess = pc.subtract(miss, pc.abs(part.column("downrange_loop_bound_km")))
+    loop_excess = pc.subtract(miss, pc.abs(part.column("downrange_loop_reach_km")))
     residual = pc.subtract(part.column("altitude_error_km"), part.column("altitude_floor_km"))
     return (part.append_column("downrange_excess_km", excess).append_column("altitude_residual_km", residual)
-            .append_column("downrange_loop_excess_km", loop_excess))
+            .append_column("downrange_beyond_loop_reach_km", loop_excess))
 
 
 def has_bounds(runs: pd.DataFrame) -> bool:
     """Whether a runs table carries the bounds (campaigns flown before they existed do not; those flown before
-    the loop bound carry the physical one only, which is enough)."""
+    the loop's reach carry the physical one only, which is enough)."""
     return all(c in runs.columns for c in BASIC_BOUND_COLUMNS)

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from entryguide.config.design import dimensions
-from entryguide.config.model import DISPERSED, AtmospherePerturbation, Config, Sensors
+from entryguide.config.model import DISPERSED, NAVIGATION_DRAWS, AtmospherePerturbation, Config, Sensors
 from entryguide.config.profiles import Profiles, read_profiles
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -150,6 +150,7 @@ def sample_draws(config: Config) -> pd.DataFrame:
     u, seeds = unit_draws(config.montecarlo, len(dims))
     df = pd.DataFrame({"run": np.arange(config.montecarlo.runs, dtype=np.int64), "seed": seeds})
     by_name = {d.name: d for d in DISPERSED}
+    navigation = {d.name: d for d in NAVIGATION_DRAWS}
     for j, name in enumerate(dims):
         if name == "atmosphere":
             if config.atmosphere.model == "gauss-markov":
@@ -159,6 +160,11 @@ def sample_draws(config: Config) -> pd.DataFrame:
                 df[ATMOSPHERE_PROFILE] = np.minimum((u[:, j] * n_profiles).astype(np.int64), n_profiles - 1)
         elif name == "noise":
             df[NOISE_SEED] = seeds_from_unit(u[:, j])
+        elif name in navigation:
+            from scipy.stats import norm
+
+            draw = navigation[name]  # normal, its scale the 3-sigma
+            df[draw.column] = norm.ppf(u[:, j]) * getattr(config.setup.navigation, draw.scale) / 3.0
         else:
             spec = by_name[name]
             df[spec.column] = values_from_unit(u[:, j], config.dispersions[name], spec.unit, spec.kind)
@@ -167,7 +173,8 @@ def sample_draws(config: Config) -> pd.DataFrame:
 
 def draw_columns(draws: pd.DataFrame) -> list[str]:
     """The columns of a draws table that carry applied values (not run and seed)."""
-    known = {d.column for d in DISPERSED} | {ATMOSPHERE_SEED, ATMOSPHERE_PROFILE, NOISE_SEED}
+    known = {d.column for d in DISPERSED} | {d.column for d in NAVIGATION_DRAWS} | {ATMOSPHERE_SEED,
+                                                                                 ATMOSPHERE_PROFILE, NOISE_SEED}
     return [c for c in draws.columns if c in known]
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from entryguide import _jit
-from entryguide.config.model import Actuator, Factors, Guidance, Lateral, Setup
+from entryguide.config.model import Actuator, DeployBox, Factors, Guidance, Lateral, Setup
 from entryguide.core import designer
 from entryguide.core import layout as ly
 from entryguide.core.atmosphere import gravity
@@ -191,9 +191,12 @@ def reference_setup(setup: Setup) -> Setup:
     The reference is the nominal longitudinal flight of the ideal loop, flown open loop:
     the laws, the observer, the safeguards, a guidance cycle, the actuator and reversals
     do not change it, so every loop and every law variant of a set-up tracks the same D*(t).
+    Nor does the parachute trigger: the reference is designed to Table 1's end, V_f (the velocity trigger, the
+    default deploy box), whichever trigger the runs fly; and it reads the true state (no navigation).
     """
     base = Setup()
-    return replace(base, planet=setup.planet, vehicle=setup.vehicle, entry=setup.entry, targets=setup.targets,
+    targets = replace(setup.targets, deploy=DeployBox())
+    return replace(base, planet=setup.planet, vehicle=setup.vehicle, entry=setup.entry, targets=targets,
                    numerics=replace(base.numerics, step_s=setup.numerics.step_s))
 
 

@@ -19,6 +19,7 @@ from entryguide.core.loop_plain import loop_for
 from entryguide.errors import ConfigError
 from entryguide.flight import aside
 from entryguide.flight.deploy import in_box, speed_of_sound_ms
+from entryguide.flight.target import distance_to_target_km, dot3, target_coordinates_km, unit_vector
 from entryguide.flight.reference import Reference, build_reference
 from entryguide.flight.vectors import factor_columns, factors_of, initial_state, parameter_vector, run_parameters
 from entryguide.plugin import registry as law_registry
@@ -85,77 +86,21 @@ def record_capacity(setup: Setup, every: int) -> int:
     return int(setup.targets.time_limit_s / setup.numerics.step_s) // every + 4 + ly.MAX_REVERSALS
 
 
-def dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The dot products of 3-vectors along the last axis, summed in one order (x, y, z) whatever the batch: a matrix
-    product's rounding depends on its size (BLAS), and a run's stored value must not depend on its batch."""
-    return (a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]
-
-
-def _unit(lat: float, lon: float) -> np.ndarray:
-    return np.array([math.cos(lat) * math.cos(lon), math.cos(lat) * math.sin(lon), math.sin(lat)])
-
-
-def track_normal(setup: Setup) -> np.ndarray:
-    """Unit normal, to the right, of the great circle from the entry point to the target.
-
-    When the target is (almost) the entry point, the initial ground track's normal.
-    """
-    e, ta = setup.entry, setup.targets
-    r_hat0 = _unit(math.radians(e.latitude_deg), math.radians(e.longitude_deg))
-    target = _unit(math.radians(ta.latitude_deg), math.radians(ta.longitude_deg))
-    right = np.cross(target, r_hat0)
-    if np.linalg.norm(right) > 1e-9:
-        return right / np.linalg.norm(right)
-    lon0, chi0 = math.radians(e.longitude_deg), math.radians(e.heading_deg)
-    east = np.array([-math.sin(lon0), math.cos(lon0), 0.0])
-    north = np.cross(r_hat0, east)
-    track = math.cos(chi0) * north + math.sin(chi0) * east
-    return np.cross(track, r_hat0)
-
-
-def target_distances_km(setup: Setup, lon_rad, lat_rad) -> tuple[np.ndarray, np.ndarray]:
-    """(range_to_target_km, crossrange_to_target_km) of final positions (lon, lat in rad) on the sphere r0.
-
-    ``range_to_target_km``: the great-circle distance from the final position to the target
-    (``[targets] longitude_deg, latitude_deg``; Table 1: 12.2 deg E, 0 deg N), signed positive
-    when the vehicle stopped short: when its position projected on the great circle through the
-    entry point and the target lies before the target (the target still ahead), negative
-    beyond it.  ``crossrange_to_target_km``: the final position's signed distance from that great
-    circle, positive to its right (the same number as ``crossrange_km``, named here beside the
-    range).  Together they give the miss at the target; ``downrange_error_km`` instead compares the
-    flown track length with the target's.
-    """
-    r0_km = setup.planet.radius_km
-    lon, lat = np.asarray(lon_rad, float), np.asarray(lat_rad, float)
-    ta = setup.targets
-    t_lon, t_lat = math.radians(ta.longitude_deg), math.radians(ta.latitude_deg)
-    p = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=-1)
-    target = _unit(t_lat, t_lon)
-    e = setup.entry
-    e0 = _unit(math.radians(e.latitude_deg), math.radians(e.longitude_deg))
-    normal = track_normal(setup)
-    ahead = np.cross(e0, normal)  # in the entry-target plane, 90 deg from the entry point towards the target
-    along = lambda q: np.arctan2(dot3(q, ahead), dot3(q, e0))  # noqa: E731  angle along the great circle from the entry
-    c = np.cross(p, target)
-    angle = np.arctan2(np.sqrt(dot3(c, c)), dot3(p, target))  # central angle to the target
-    sign = np.where(along(p) <= along(target), 1.0, -1.0)
-    return sign * r0_km * angle, r0_km * np.arcsin(np.clip(dot3(p, normal), -1.0, 1.0))
-
-
 def terminal_table(setup: Setup, out: np.ndarray, law: "LawSpec | str | None" = None) -> dict[str, np.ndarray]:
-    """Named terminal quantities (user units) from kernel result rows ``out`` (n, N_OUT).
+    """Named terminal quantities (user units) from kernel result rows ``out`` (n, N_OUT): the true state where the
+    flight ended (at the parachute trigger for a run that ends ok).
 
-    ``crossrange_km`` is the signed distance from the great circle through the entry
-    point and the target (Table 1: longitude 12.2 deg, latitude 0), positive to its right.
-    ``downrange_km`` is the flown track length s, ``downrange_error_km`` s minus the target's
-    (``[targets] downrange_km``); ``range_to_target_km`` and ``crossrange_to_target_km`` are
-    the miss as a distance to the target (:func:`target_distances_km`).
+    Where it ended relative to the target (:mod:`entryguide.flight.target`): ``along_track_miss_km`` past the target
+    along the entry-to-target great circle (negative: short), ``crossrange_km`` to its right, ``miss_distance_km``
+    the great-circle distance; ``downrange_km`` is the flown track length s instead, ``downrange_error_km`` s minus
+    the target's (``[targets] downrange_km``: the paper's score; bank reversals make the track some 70 m longer
+    than the along-track distance).
     Loads over the flight (at the RK4 step ends): ``peak_decel_g`` (sqrt(D^2 + L^2) in Earth g,
-    9.80665 m/s^2) and its time, ``peak_dynamic_pressure_kpa``, ``peak_heat_rate_wcm2`` (Sutton-Graves
-    stagnation-point convective heating, W/cm^2) and its integral ``heat_load_jcm2`` (J/cm^2).
-    At the end: ``mach_final`` (V over the speed of sound of :mod:`entryguide.flight.deploy`'s Mars temperature
-    profile), ``dynamic_pressure_final_pa`` and ``in_deploy_box`` (a run ending ok inside
-    ``[targets.deploy]``).
+    9.80665 m/s^2) and its time, ``peak_dynamic_pressure_kpa`` and ``peak_heat_rate_wcm2`` (Sutton-Graves
+    stagnation-point convective heating, W/cm^2) with their times and altitudes, the heat load ``heat_load_jcm2``.
+    At the end: ``mach_final`` (V over the speed of sound of the flown atmosphere's own temperature there,
+    ``temperature_final_k``), ``dynamic_pressure_final_pa``, ``in_deploy_box`` (a run ending ok inside
+    ``[targets.deploy]``) and ``deploy_cause`` (which term of the trigger fired).  With [navigation] on, the navigated minus the true state at the end: ``nav_*``.
     """
     out = np.atleast_2d(out)
     y = out[:, ly.O_Y0:ly.O_Y0 + ly.N_STATE]
@@ -163,15 +108,16 @@ def terminal_table(setup: Setup, out: np.ndarray, law: "LawSpec | str | None" = 
     h_km = y[:, ly.Y_R] / 1e3 - r0_km
     s_km = y[:, ly.Y_S] / 1e3
     lon, lat = y[:, ly.Y_LON], y[:, ly.Y_LAT]
-    r_hat = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=1)
-    crossrange_km = r0_km * np.arcsin(np.clip(dot3(r_hat, track_normal(setup)), -1.0, 1.0))
-    to_target_km, cross_target_km = target_distances_km(setup, lon, lat)
+    along_km, cross_km = target_coordinates_km(setup, lon, lat)
     status = out[:, ly.O_STATUS].astype(int)
     pl = setup.planet
-    mach = y[:, ly.Y_V] / speed_of_sound_ms(y[:, ly.Y_R] - r0_km * 1e3, pl.gas_constant_jkgk, pl.specific_heat_ratio)
+    temperature = out[:, ly.O_TEMPERATURE_FINAL]
+    mach = y[:, ly.Y_V] / speed_of_sound_ms(temperature, pl.gas_constant_jkgk, pl.specific_heat_ratio)
     q_final = out[:, ly.O_FINAL_DYN_PRESSURE]
     monitor = resolve(law).monitor if law is not None else None
     extra = {monitor: out[:, ly.O_MAX_ABS_MONITOR]} if monitor else {}
+    if setup.navigation.enabled:
+        extra.update(navigation_errors(setup, y))
     return {
         "status": np.array([ly.STATUS_NAMES[s] for s in status], dtype=object),
         "t_final_s": out[:, ly.O_T_FINAL],
@@ -181,9 +127,9 @@ def terminal_table(setup: Setup, out: np.ndarray, law: "LawSpec | str | None" = 
         "downrange_km": s_km,
         "downrange_error_km": s_km - setup.targets.downrange_km,
         "altitude_error_km": h_km - setup.targets.altitude_final_km,
-        "crossrange_km": crossrange_km,
-        "range_to_target_km": to_target_km,
-        "crossrange_to_target_km": cross_target_km,
+        "crossrange_km": cross_km,
+        "along_track_miss_km": along_km,
+        "miss_distance_km": distance_to_target_km(setup, lon, lat),
         "lon_deg": np.degrees(lon),
         "lat_deg": np.degrees(lat),
         "saturation_time_s": out[:, ly.O_SAT_TIME],
@@ -195,13 +141,46 @@ def terminal_table(setup: Setup, out: np.ndarray, law: "LawSpec | str | None" = 
         "peak_decel_g": out[:, ly.O_PEAK_DECEL] / STANDARD_GRAVITY,
         "t_peak_decel_s": out[:, ly.O_T_PEAK_DECEL],
         "peak_dynamic_pressure_kpa": out[:, ly.O_PEAK_DYN_PRESSURE] / 1e3,
+        "t_peak_dynamic_pressure_s": out[:, ly.O_T_PEAK_DYN_PRESSURE],
+        "h_peak_dynamic_pressure_km": out[:, ly.O_H_PEAK_DYN_PRESSURE] / 1e3,
         "peak_heat_rate_wcm2": out[:, ly.O_PEAK_HEAT_RATE] / 1e4,
+        "t_peak_heat_rate_s": out[:, ly.O_T_PEAK_HEAT_RATE],
+        "h_peak_heat_rate_km": out[:, ly.O_H_PEAK_HEAT_RATE] / 1e3,
         "heat_load_jcm2": out[:, ly.O_HEAT_LOAD] / 1e4,
+        "temperature_final_k": temperature,
         "mach_final": mach,
         "dynamic_pressure_final_pa": q_final,
         "in_deploy_box": in_box(setup.targets.deploy, mach, q_final, h_km, status == ly.STATUS_OK),
+        "deploy_cause": deploy_causes(out[:, ly.O_DEPLOY_CAUSE], status),
         **extra,
     }
+
+
+def deploy_causes(cause: np.ndarray, status: np.ndarray) -> np.ndarray:
+    """What fired the parachute trigger of each run (a name of ``DEPLOY_CAUSES``); ``"none"`` for a run that did
+    not end ok."""
+    names = np.array(ly.DEPLOY_CAUSES + ("none",), dtype=object)
+    known = np.clip(np.nan_to_num(cause, nan=0.0), 0, len(ly.DEPLOY_CAUSES) - 1).astype(np.int64)
+    index = np.where(status == ly.STATUS_OK, known, len(ly.DEPLOY_CAUSES))
+    return names[index]
+
+
+def navigation_errors(setup: Setup, y: np.ndarray) -> dict[str, np.ndarray]:
+    """The navigated minus the true state at the end (rows of final states ``y``): the position error's length
+    (``nav_position_error_km``), its along-track, crossrange and altitude parts (km), and the speed error (m/s)."""
+    nav = ly.Y_NAV0
+    r0_km = setup.planet.radius_km
+    true_along, true_cross = target_coordinates_km(setup, y[:, ly.Y_LON], y[:, ly.Y_LAT])
+    nav_along, nav_cross = target_coordinates_km(setup, y[:, nav + ly.Y_LON], y[:, nav + ly.Y_LAT])
+    p_true = unit_vector(y[:, ly.Y_LAT], y[:, ly.Y_LON]) * (y[:, ly.Y_R, None] / 1e3)
+    p_nav = unit_vector(y[:, nav + ly.Y_LAT], y[:, nav + ly.Y_LON]) * (y[:, nav + ly.Y_R, None] / 1e3)
+    d = p_nav - p_true
+    return {"nav_position_error_km": np.sqrt(dot3(d, d)),
+            "nav_along_track_error_km": nav_along - true_along,
+            "nav_crossrange_error_km": nav_cross - true_cross,
+            "nav_altitude_error_km": (y[:, nav + ly.Y_R] - y[:, ly.Y_R]) / 1e3,
+            "nav_speed_error_ms": y[:, nav + ly.Y_V] - y[:, ly.Y_V],
+            "nav_h_final_km": y[:, nav + ly.Y_R] / 1e3 - r0_km}
 
 
 def trajectory_frame(setup: Setup, rows: np.ndarray, law: "LawSpec | str") -> pd.DataFrame:

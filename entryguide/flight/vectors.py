@@ -13,9 +13,10 @@ import math
 
 import numpy as np
 
-from entryguide.config.model import DISPERSED, FACTOR_NAMES, Factors, Setup, cos_bank_max
+from entryguide.config.model import DISPERSED, FACTOR_NAMES, NAVIGATION_DRAWS, Factors, Setup, cos_bank_max
 from entryguide.config.profiles import read_profiles
 from entryguide.core import layout as ly
+from entryguide.core.atmosphere import profile_temperatures
 from entryguide.flight.dispersions import (
     ATMOSPHERE_PROFILE,
     ATMOSPHERE_SEED,
@@ -24,6 +25,7 @@ from entryguide.flight.dispersions import (
     RunInputs,
     gauss_markov_profile,
 )
+from entryguide.flight.target import target_frame
 from entryguide.plugin.registry import LawSpec, resolve
 
 
@@ -71,10 +73,26 @@ def parameter_vector(setup: Setup, law: "str | LawSpec", factors: Factors = Fact
     p[ly.P_COS_BANK_MAX] = cos_bank_max(setup)
     p[ly.P_TARGET_LON] = math.radians(ta.longitude_deg)
     p[ly.P_TARGET_LAT] = math.radians(ta.latitude_deg)
+    p[ly.P_GAS_CONSTANT] = pl.gas_constant_jkgk
+    p[ly.P_GAS_GAMMA] = pl.specific_heat_ratio
+    pack_deploy(setup, p)
+    p[ly.P_NAV_ENABLED] = 1.0 if setup.navigation.enabled else 0.0
     resolve(law).pack(setup, p, params)
     if factors == Factors():
         return p
     return run_parameters(p, factor_columns(factors))[0]
+
+
+def pack_deploy(setup: Setup, p: np.ndarray) -> None:
+    """The parachute trigger's slots of ``p`` ([targets.deploy]) and the target frame it reads."""
+    deploy = setup.targets.deploy
+    p[ly.P_TRIGGER] = ly.TRIGGERS.index(deploy.trigger)
+    p[ly.P_TRIGGER_WINDOW] = ly.WINDOWS.index(deploy.window)
+    p[ly.P_WINDOW_MIN], p[ly.P_WINDOW_MAX] = deploy.window_range()
+    p[ly.P_RANGE_TO_GO] = deploy.range_to_go_km * 1e3
+    target, along, _ = target_frame(setup)
+    p[ly.P_TARGET_X:ly.P_TARGET_Z + 1] = target
+    p[ly.P_ALONG_X:ly.P_ALONG_Z + 1] = along
 
 
 def initial_state(setup: Setup) -> np.ndarray:
@@ -147,18 +165,24 @@ def run_parameters(prm: np.ndarray, draws, model: DispersionModel | None = None)
     names = columns(draws)
     n = len(column(draws, names[0])) if names else 0
     atm = atmosphere_table(model, draws)
-    width = ly.N_PARAM + (atm.shape[1] - 2 if atm is not None else 0)
-    batch = np.zeros((n, width))
+    nodes = atm.shape[1] - 2 if atm is not None else 0
+    batch = np.zeros((n, ly.N_PARAM + 2 * nodes))  # a profile's density nodes, then its temperatures
     batch[:, :ly.N_PARAM] = prm[:ly.N_PARAM]
     for spec in DISPERSED:
         if spec.column in names:
             values = column(draws, spec.column)
             batch[:, getattr(ly, spec.slot)] = values if spec.kind == "factor" else values * spec.si
+    for draw in NAVIGATION_DRAWS:
+        if draw.column in names:
+            batch[:, getattr(ly, draw.slot)] = column(draws, draw.column) * draw.si
     if atm is not None:
-        batch[:, ly.P_ATM_N] = atm.shape[1] - 2
+        batch[:, ly.P_ATM_N] = nodes
         batch[:, ly.P_ATM_H0] = atm[:, 0]
         batch[:, ly.P_ATM_DH] = atm[:, 1]
-        batch[:, ly.N_PARAM:] = atm[:, 2:]
+        batch[:, ly.N_PARAM:ly.N_PARAM + nodes] = atm[:, 2:]
+        batch[:, ly.P_ATM_TEMPERATURE] = 1.0
+        for row in batch:  # each run's hydrostatic temperatures, from its own density (its scale height too)
+            profile_temperatures(row, row[ly.N_PARAM + nodes:])
     batch[:, ly.P_ACC_NOISE_D] = model.sensors.drag_noise_ms2
     batch[:, ly.P_ACC_NOISE_L] = model.sensors.lift_noise_ms2
     if NOISE_SEED in names:

@@ -5,12 +5,14 @@ from pathlib import Path
 
 from entryguide.analysis.stats import CAMPAIGN_STATUSES, QUANTITIES, law_heading, paired_differences, summary_table
 from entryguide.campaign.store import load_campaign
-from entryguide.comparison.extras import NOMINAL_DIR, load_nominal
+from entryguide.comparison.extras import NOMINAL_DIR, OTHER_TRIGGER, load_nominal, other_trigger
+from entryguide.comparison.variants import load_variants
+from entryguide.config.model import bounds_flown
 from entryguide.io import make_folder, write_text
 from entryguide.plugin import registry
 from entryguide.plugin.study import ReportContext
 from entryguide.provenance import describe
-from entryguide.report.figures import draw_figures, parallel_figures
+from entryguide.report.figures import draw_figures, other_trigger_figure, parallel_figures
 from entryguide.report.render import Block, fmt, to_html, to_markdown
 from entryguide.report.sections import (
     bounds_blocks,
@@ -24,6 +26,7 @@ from entryguide.report.sections import (
     realism_blocks,
     sensitivity_blocks,
     table3_blocks,
+    trigger_blocks,
     tuning_blocks,
 )
 
@@ -61,6 +64,9 @@ def build_report(folder: Path, command: str = "", studies=(), out: Path | None =
     with parallel_figures(FIGURE_JOBS):
         figs = [f for s in applying for f in s.figures(out, nominal or {}, laws)] + draw_figures(
             out, setup, nominal, runs, laws)
+        other = load_variants(folder, OTHER_TRIGGER) if setup.targets.deploy.compare_triggers else None
+        if other is not None:
+            figs += other_trigger_figure(out, other[0], laws, other_trigger(setup))
 
     mc = config.montecarlo
     e, t, pl, ve, ob, sg = setup.entry, setup.targets, setup.planet, setup.vehicle, setup.observer, setup.safeguards
@@ -151,16 +157,18 @@ def build_report(folder: Path, command: str = "", studies=(), out: Path | None =
     b.extend(lateral_blocks(summary, laws, setup))
     b.extend(loads_blocks(summary, laws, setup))
     b.extend(deploy_blocks(summary, runs, laws, setup, figs))
+    b.extend(trigger_blocks(folder, plan, runs, laws, figs))
     b.extend(tuning_blocks(folder, plan, runs, laws))
     b.extend(realism_blocks(folder, plan, runs, laws))
-    b.extend(bounds_blocks(runs, laws, figs, requested=config.montecarlo.bounds))
+    b.extend(bounds_blocks(runs, laws, figs, requested=bounds_flown(config), setup=setup))
     ctx = ReportContext(folder, plan, runs, summary, nominal_terminal, figs)
     for study in applying:
         b.extend(study.sections(ctx))
 
     b.append(Block("h2", "Figures"))
     for name, caption in figs:
-        if name not in ("fig9_bounds.png", "fig10_excess.png", "fig11_deploy_box.png"):  # shown in their sections
+        if name not in ("fig9_bounds.png", "fig10_excess.png", "fig11_deploy_box.png",
+                        "fig13_deploy_ellipses.png", "fig14_other_trigger_ellipses.png"):  # shown in their sections
             b.append(Block("figure", caption, path=name))
 
     write_text(to_markdown(b), out / "report.md")

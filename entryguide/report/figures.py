@@ -15,6 +15,7 @@ import pandas as pd
 from entryguide.analysis.stats import QUANTITIES
 from entryguide.config.model import FACTOR_NAMES, Setup
 from entryguide.flight.bounds import has_bounds
+from entryguide.flight.deploy import deploy_ellipse
 from entryguide.plugin import registry
 
 MAX_SCATTER_RUNS = 5000  # scatter figures show runs 0 to 4999 (the same draws for every law)
@@ -380,8 +381,64 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
             sub = scatter[scatter["law"] == law]
             ax.scatter(sub["mach_final"], sub["dynamic_pressure_final_pa"], s=5, alpha=0.5, color=_color(law, laws),
                        label=_label(law))
-        ax.set_xlabel("Mach at V_f (-)")
-        ax.set_ylabel("dynamic pressure at V_f (Pa)")
         legend(ax, markerscale=3)
-        save(fig, "fig11_deploy_box.png", "The state at V_f of every run with status ok in Mach and dynamic pressure, "
-             "and the deploy box (dashed; its altitude floor is not drawn)" + cut)
+        end = "V_f" if setup.targets.deploy.trigger == "velocity" else "deploy"
+        ax.set_xlabel(f"Mach at {end} (-)")
+        ax.set_ylabel(f"dynamic pressure at {end} (Pa)")
+        save(fig, "fig11_deploy_box.png", f"The state at {end} of every run with status ok in Mach (the flown "
+             "atmosphere's own temperature) and dynamic pressure, and the deploy box (dashed; its altitude floor is "
+             "not drawn)" + cut)
+    if "along_track_miss_km" in runs.columns:
+        deploy_ellipse_figure(plt, save, ok, laws, setup.targets.deploy.trigger, "fig13_deploy_ellipses.png", cut,
+                              scatter)
+
+
+def other_trigger_figure(folder: Path, flown: pd.DataFrame, laws: list[str], trigger: str) -> list[tuple[str, str]]:
+    """The deploy ellipses of the laws flown with the other parachute trigger (variants/other_trigger.parquet, a
+    ``variant`` column naming the law); (file name, caption) of the figure."""
+    plt = setup_matplotlib()
+    figs = []
+
+    def save(fig, name, caption):
+        save_figure(fig, folder, name)
+        figs.append((name, caption))
+
+    rows = flown.assign(law=flown["variant"])
+    ok = rows[rows["status"] == "ok"]
+    deploy_ellipse_figure(plt, save, ok, [law for law in laws if (rows["law"] == law).any()], trigger,
+                          "fig14_other_trigger_ellipses.png", scatter=ok[ok["run"] < MAX_SCATTER_RUNS])
+    return figs
+
+
+def deploy_ellipse_figure(plt, save, ok: pd.DataFrame, laws: list[str], trigger: str, name: str, cut: str = "",
+                          scatter: pd.DataFrame | None = None) -> None:
+    """Where the parachute deploys, per law: true deploy points in the target's frame (crossrange against along-track,
+    the target at the origin) and the 99 % ellipse of all the law's runs ``ok`` (the points: ``scatter``'s)."""
+    scatter = ok if scatter is None else scatter
+    ncol = min(len(laws), 4)
+    nrow = -(-len(laws) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.9 * nrow), squeeze=False)
+    for ax in axes.flat[len(laws):]:
+        ax.set_visible(False)
+    theta = np.linspace(0.0, 2.0 * np.pi, 181)
+    for i, law in enumerate(laws):
+        ax = axes.flat[i]
+        mine = ok[ok["law"] == law]
+        pts = scatter[scatter["law"] == law]
+        ax.scatter(pts["along_track_miss_km"], pts["crossrange_km"], s=4, alpha=0.5, color=_color(law, laws))
+        e = deploy_ellipse(mine["along_track_miss_km"], mine["crossrange_km"])
+        if np.isfinite(e["ellipse_semi_major_km"]):
+            phi = np.radians(e["ellipse_orientation_deg"])
+            a, b = e["ellipse_semi_major_km"], e["ellipse_semi_minor_km"]
+            x = e["ellipse_center_along_km"] + a * np.cos(theta) * np.cos(phi) - b * np.sin(theta) * np.sin(phi)
+            y = e["ellipse_center_cross_km"] + a * np.cos(theta) * np.sin(phi) + b * np.sin(theta) * np.cos(phi)
+            ax.plot(x, y, "k-", lw=1.2, label=f"99 %: {a:.2f} x {b:.2f} km")
+        ax.plot([0.0], [0.0], marker="+", color="red", ms=12, mew=2, ls="none", label="target")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"{_label(law)}, {trigger} trigger ({len(mine)} runs)")
+        ax.set_xlabel("along-track from the target (km)")
+        ax.set_ylabel("crossrange (km)")
+        legend(ax)
+    save(fig, name, f"Where the parachute deploys with the {trigger} trigger: each law's true deploy points in the "
+         "target's frame (along-track positive past the target, crossrange to the right; the target at the cross), "
+         "and the 99 % ellipse of its runs ok (equal scales on both axes)" + cut)

@@ -6,6 +6,7 @@ Each returns a list of :class:`~entryguide.report.render.Block`; none flies anyt
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -14,20 +15,22 @@ import pandas as pd
 
 from entryguide.analysis.stats import (
     ABS_QUANTITIES,
-    CI_LEVEL,
     LOAD_QUANTITIES,
+    LOAD_TIMES,
     QUANTITIES,
     STATISTICS,
     TAIL_LABELS,
     TAIL_PERCENTILES,
-    interval_text,
     law_heading,
+    tail_text,
+    tails_note,
 )
-from entryguide.comparison.extras import IDEAL_LOOP, flight_like, tuning_laws
-from entryguide.comparison.variants import load_variants, same_runs
+from entryguide.comparison.extras import IDEAL_LOOP, OTHER_TRIGGER, flight_like, other_trigger, tuning_laws
+from entryguide.comparison.variants import apply_changes, load_variants, same_runs
 from entryguide.config.model import FACTOR_NAMES, Setup
 from entryguide.config.parse import config_to_dict
 from entryguide.flight.bounds import has_bounds
+from entryguide.flight.deploy import deploy_ellipse, in_box
 from entryguide.io import dumps_toml
 from entryguide.report.render import Block, fmt
 
@@ -115,16 +118,12 @@ def table3_blocks(summary: pd.DataFrame, laws: list[str], published=(), ) -> lis
                     rows.append([f"{law} ({label})", "as printed"] + [str(paper[k]) if k in paper else "-" for k in keys])
         b.append(Block("p", f"**{QUANTITIES[q]}**"))
         b.append(Block("table", rows=rows))
-    b.append(Block("p", f"**Tails of the absolute errors**, with {CI_LEVEL * 100:.0f} % order-statistic confidence "
-                        "intervals (distribution-free): an end *above the sample* means these runs do not pin the "
-                        "percentile on that side. The 0.135th and 99.865th percentiles are a normal's 3-sigma points; "
-                        "1000 runs expect 1.35 values above the 99.865th, so its upper end stays open."))
+    b.append(Block("p", "**Tails of the absolute errors.** " + tails_note(int(summary["n_ok"].min()))))
     rows = [["Law", "error"] + [f"{TAIL_LABELS[k]} [CI]" for k in TAIL_PERCENTILES]]
     for law in laws:
         for q, label in ABS_QUANTITIES.items():
             row = summary_row(summary, law, q)
-            rows.append([law_heading(law), label] + [f"{fmt(row[k])} {interval_text(row[f'{k}_ci_low'], row[f'{k}_ci_high'])}"
-                                                     for k in TAIL_PERCENTILES])
+            rows.append([law_heading(law), label] + [tail_text(row, k) for k in TAIL_PERCENTILES])
     b.append(Block("table", rows=rows))
     return b
 
@@ -168,9 +167,24 @@ def bounds_facts(runs: pd.DataFrame, laws: list[str]) -> dict:
     return facts
 
 
-def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bool) -> list[Block]:
-    """``requested``: the campaign's ``[montecarlo] bounds`` (without them, say why they are missing)."""
+def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bool, setup: Setup | None = None
+                  ) -> list[Block]:
+    """``requested``: whether the campaign flew the bounds (without them, say why they are missing)."""
     b = [Block("h2", "What bounds the miss")]
+    if setup is not None and setup.targets.deploy.trigger == "range":
+        b.append(Block("p", "The per-draw bounds are what the lift extremes reach at V_f, the velocity trigger's end. "
+                            "Under the range trigger the flight ends at the trigger's range wherever the window allows, "
+                            "so the along-track miss no bank history avoids shows instead as the runs deploying at the "
+                            "window's edge (short of the range at its low edge, beyond it at its top); no bounds are "
+                            "flown."))
+        if "deploy_cause" in runs.columns:
+            rows = [["Law", "at the trigger's range", "at the window's low edge", "at the window's top", "not ok"]]
+            for law in laws:
+                cause = runs.loc[runs["law"] == law, "deploy_cause"]
+                rows.append([law_heading(law)] + [str(int((cause == c).sum())) for c in
+                                                  ("range", "window_low", "window_high", "none")])
+            b.append(Block("table", rows=rows))
+        return b
     if not has_bounds(runs):
         b.append(Block("p", "This campaign was flown without the per-draw bounds (`[montecarlo] bounds = false`); "
                             "fly it with `bounds = true` to see them." if not requested else
@@ -203,7 +217,7 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
                      fmt(lf["residual_std_km"], 3), fmt(lf["excess_median_km"], 2), fmt(lf["excess_p90_km"], 2),
                      fmt(lf["excess_p99_km"], 2), f"{fx['unreachable_share'] * 100:.1f} %"])
     b.append(Block("table", rows=rows))
-    b.extend(loop_bound_blocks(runs, laws))
+    b.extend(loop_reach_blocks(runs, laws))
     text = []
     for law in laws:
         lf = fx["laws"][law]
@@ -218,26 +232,27 @@ def bounds_blocks(runs: pd.DataFrame, laws: list[str], figs: list, requested: bo
     return b
 
 
-def loop_bound_blocks(runs: pd.DataFrame, laws: list[str]) -> list[Block]:
-    """When the campaign's loop is not the ideal one: its own bound (the lift extremes flown through its clamp,
-    actuator and reversals) and each law's miss beyond it; nothing when both bounds are the same."""
-    if "downrange_loop_bound_km" not in runs.columns:
+def loop_reach_blocks(runs: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """When the campaign's loop is not the ideal one: its reach (the lift extremes flown through its clamp,
+    actuator and reversals; not a bound) and each law's miss beyond it; nothing when it is the physical bound."""
+    if "downrange_loop_reach_km" not in runs.columns:
         return []
     draws = runs.drop_duplicates("run")
-    loop, physical = draws["downrange_loop_bound_km"].to_numpy(), draws["downrange_bound_km"].to_numpy()
+    loop, physical = draws["downrange_loop_reach_km"].to_numpy(), draws["downrange_bound_km"].to_numpy()
     if np.array_equal(loop, physical):
         return []
     parts = []
     for law in laws:
         ok = runs[(runs["law"] == law) & (runs["status"] == "ok")]
-        ex = ok["downrange_loop_excess_km"].to_numpy()
+        ex = ok["downrange_beyond_loop_reach_km"].to_numpy()
         parts.append(f"`{law}` median {fmt(float(np.median(ex)) if len(ex) else math.nan, 2)}, p99 "
                      f"{fmt(float(np.percentile(ex, 99)) if len(ex) else math.nan, 2)} km")
     return [Block("p", f"The same two flights in this campaign's loop (its guidance cycle, actuator, reversals and "
-                       f"minimum-bank clamp) give the loop bound (`downrange_loop_bound_km`): {int(np.sum(loop != 0.0))} "
-                       f"draws cannot reach the target through this loop, against {int(np.sum(physical != 0.0))} "
-                       "physically. The miss beyond the loop bound (what a better law in this loop could have "
-                       "removed): " + "; ".join(parts) + ".")]
+                       f"minimum-bank clamp) give the loop's reach (`downrange_loop_reach_km`): {int(np.sum(loop != 0.0))} "
+                       f"draws do not reach the target at the lift extremes through this loop, against "
+                       f"{int(np.sum(physical != 0.0))} physically. It is not a bound: those flights' reversals and "
+                       "actuator path are theirs, a law's differ, and a law may reach farther (a negative miss beyond "
+                       "it). The miss beyond the loop's reach: " + "; ".join(parts) + ".")]
 
 
 def miss_facts(rows: pd.DataFrame) -> dict:
@@ -355,6 +370,56 @@ def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> l
                          fmt(np.percentile(np.abs(ok["crossrange_km"]), 99) if len(ok) else math.nan, 2)])
     b.append(Block("table", rows=rows))
     b.extend(realism_tuned_blocks(folder, plan, runs, flown, laws))
+    return b
+
+
+def trigger_rows(label: str, rows: pd.DataFrame, setup: Setup) -> list[str]:
+    """One row of the trigger comparison: the deploy ellipse, the box share, and the deploy state's spread."""
+    ok = rows[rows["status"] == "ok"]
+    e = deploy_ellipse(ok["along_track_miss_km"], ok["crossrange_km"])
+    box = in_box(setup.targets.deploy, rows["mach_final"].to_numpy(), rows["dynamic_pressure_final_pa"].to_numpy(),
+                 rows["h_final_km"].to_numpy(), (rows["status"] == "ok").to_numpy())
+
+    def spread(column, digits, scale=1.0):
+        x = ok[column].to_numpy() * scale
+        return f"{fmt(np.percentile(x, 1), digits)} - {fmt(np.percentile(x, 99), digits)}" if len(x) else "nan"
+
+    return [label, f"{len(ok)}/{len(rows)}", f"{fmt(e['ellipse_semi_major_km'], 2)} x {fmt(e['ellipse_semi_minor_km'], 2)}",
+            fmt(e["ellipse_area_km2"], 2), f"{np.mean(box) * 100:.1f} %" if len(rows) else "nan",
+            spread("v_final_kms", 0, 1e3), spread("mach_final", 2), spread("dynamic_pressure_final_pa", 0),
+            spread("h_final_km", 2)]
+
+
+def trigger_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str], figs: list = ()) -> list[Block]:
+    """Velocity against range trigger on the same draws, per law, as Dutta & Way (AIAA 2017-0245) tabulate them;
+    the other trigger's deploy ellipses (``fig14_other_trigger_ellipses.png`` of ``figs``)."""
+    setup = plan.config.setup
+    if not setup.targets.deploy.compare_triggers:
+        return []
+    b = [Block("h2", "Velocity against range trigger")]
+    stored = load_variants(folder, OTHER_TRIGGER)
+    if stored is None:
+        b.append(Block("p", f"The other trigger's flights were not flown for this folder; `entryguide report {folder} "
+                            "--fly-nominal` flies them."))
+        return b
+    flown = stored[0]
+    mine, other = setup.targets.deploy.trigger, other_trigger(setup)
+    runs = same_runs(runs, flown)
+    b.append(Block("p", f"Every law with this campaign's {mine} trigger and, on the same {len(runs['run'].unique())} "
+                        f"draws, with the {other} trigger ({trigger_text(setup)} in this campaign). The 99 % deploy "
+                        "ellipse of the true deploy points, the share of the runs deploying inside the box, and the "
+                        "deploy state's 1st to 99th percentiles over the runs `ok`."))
+    rows = [["Law, trigger", "runs ok", "ellipse semi-axes (km)", "area (km^2)", "inside the box", "speed (m/s)",
+             "Mach", "dynamic pressure (Pa)", "altitude (km)"]]
+    other_setup = apply_changes(setup, {"targets": {"deploy": dataclasses.replace(setup.targets.deploy,
+                                                                                  trigger=other)}})
+    for law in laws:
+        rows.append(trigger_rows(f"{law_heading(law)}, {mine}", runs[runs["law"] == law], setup))
+        rows.append(trigger_rows(f"{law_heading(law)}, {other}", flown[flown["variant"] == law], other_setup))
+    b.append(Block("table", rows=rows))
+    for name, caption in figs:
+        if name == "fig14_other_trigger_ellipses.png":  # this trigger's: in Parachute deploy
+            b.append(Block("figure", caption, path=name))
     return b
 
 
@@ -480,40 +545,116 @@ def loads_blocks(summary: pd.DataFrame, laws: list[str], setup: Setup) -> list[B
                         "stagnation-point convective heat rate of Sutton & Graves (1971), q = k sqrt(rho / r_n) V^3 "
                         f"with k = {setup.planet.heating_constant:g} kg^0.5/m and nose radius "
                         f"{setup.vehicle.nose_radius_m:g} m, and its integral, the heat load. The 99.865th percentile "
-                        "is the 3-sigma high a review reads; its interval says whether these runs pin it."))
+                        "is the 3-sigma high a review reads; where these runs do not pin it, the runs it needs."))
     rows = [["Law", "quantity", "median", "99th percentile", "99.865th percentile [95 % CI]", "maximum"]]
     for law in laws:
         for q, label in LOAD_QUANTITIES.items():
             r = summary_row(summary, law, q)
             rows.append([law_heading(law), label, fmt(r["median"], 3), fmt(r["p99"], 3),
-                         f"{fmt(r['p99865'], 3)} {interval_text(r['p99865_ci_low'], r['p99865_ci_high'], 3)}",
+                         tail_text(r, "p99865", 3),
                          fmt(r["max"], 3)])
     b.append(Block("table", rows=rows))
+    if "t_peak_heat_rate_s" in set(summary["quantity"]):
+        b.append(Block("p", "When and where they peak (1st percentile, median, 99th percentile over the runs `ok`):"))
+        rows = [["Law", "quantity", "1st percentile", "median", "99th percentile"]]
+        for law in laws:
+            for q, label in LOAD_TIMES.items():
+                r = summary_row(summary, law, q)
+                rows.append([law_heading(law), label, fmt(r["p01"], 1), fmt(r["median"], 1), fmt(r["p99"], 1)])
+        b.append(Block("table", rows=rows))
     return b
 
 
+def trigger_text(setup: Setup) -> str:
+    """What ends a run: the parachute trigger of ``[targets.deploy]``, in words."""
+    box = setup.targets.deploy
+    if box.trigger == "velocity":
+        return f"the parachute deploys at V_f = {setup.targets.speed_final_ms:g} m/s (the velocity trigger, the paper's end)"
+    low, high = box.window_range()
+    unit = {"speed": " m/s", "mach": "", "dynamic_pressure": " Pa"}[box.window]
+    what = {"speed": "speed", "mach": "Mach", "dynamic_pressure": "dynamic pressure"}[box.window]
+    knows = "navigated" if setup.navigation.enabled else "true"
+    return (f"the parachute deploys when the {knows} along-track range to the target reaches "
+            f"{box.range_to_go_km:g} km with the {what} at most {high:g}{unit}, or when the {what} falls to "
+            f"{low:g}{unit} first (the range trigger, Mars 2020's)")
+
+
 def deploy_blocks(summary: pd.DataFrame, runs: pd.DataFrame, laws: list[str], setup: Setup, figs: list) -> list[Block]:
-    """The parachute deploy box: the share of each law's runs ending inside it, Mach and dynamic pressure at V_f."""
+    """The parachute deploy: the trigger, the share of each law's runs deploying inside the box, Mach and dynamic
+    pressure there, the 99 % deploy ellipse, and with navigation on, what the vehicle believed."""
     if "mach_final" not in set(summary["quantity"]):
         return []
     box = setup.targets.deploy
     pl = setup.planet
-    b = [Block("h2", "Parachute deploy box")]
-    b.append(Block("p", f"The state at the end of every run against the deploy box `[targets.deploy]`: Mach "
-                        f"{box.mach_min:g} to {box.mach_max:g}, dynamic pressure {box.dynamic_pressure_min_pa:g} to "
-                        f"{box.dynamic_pressure_max_pa:g} Pa, altitude at least {box.altitude_min_km:g} km. Mach is V "
-                        "over the speed of sound sqrt(gamma R T(h)) of NASA Glenn's Mars temperature profile "
-                        f"(gamma {pl.specific_heat_ratio:g}, R {pl.gas_constant_jkgk:g} J/(kg K); entryguide.flight.deploy), "
+    b = [Block("h2", "Parachute deploy")]
+    b.append(Block("p", f"Every run ends where {trigger_text(setup)}. The state there against the deploy box "
+                        f"`[targets.deploy]`: Mach {box.mach_min:g} to {box.mach_max:g}, dynamic pressure "
+                        f"{box.dynamic_pressure_min_pa:g} to {box.dynamic_pressure_max_pa:g} Pa, altitude at least "
+                        f"{box.altitude_min_km:g} km. Mach is V over the speed of sound sqrt(gamma R T) of the flown "
+                        "atmosphere's own temperature (the one its density implies in hydrostatic balance: "
+                        "isothermal g0 hs / R for the exponential of Eq. 7; gamma "
+                        f"{pl.specific_heat_ratio:g}, R {pl.gas_constant_jkgk:g} J/(kg K); entryguide.flight.deploy), "
                         "the dynamic pressure the plant's own. The share counts every run of the law: one that does "
                         "not end `ok` is outside."))
     rows = [["Law", "inside the box", "Mach: 1st percentile", "median", "99th percentile",
-             "dynamic pressure (Pa): 1st percentile", "median", "99th percentile"]]
+             "dynamic pressure (Pa): 1st percentile", "median", "99th percentile", "altitude (km): 1st percentile",
+             "median"]]
+    quantities = set(summary["quantity"])
     for law in laws:
         m, q = summary_row(summary, law, "mach_final"), summary_row(summary, law, "dynamic_pressure_final_pa")
+        h = summary_row(summary, law, "h_final_km") if "h_final_km" in quantities else None
         rows.append([law_heading(law), f"{m['in_deploy_box_share'] * 100:.1f} %", fmt(m["p01"], 3), fmt(m["median"], 3),
-                     fmt(m["p99"], 3), fmt(q["p01"], 1), fmt(q["median"], 1), fmt(q["p99"], 1)])
+                     fmt(m["p99"], 3), fmt(q["p01"], 1), fmt(q["median"], 1), fmt(q["p99"], 1),
+                     fmt(h["p01"], 2) if h is not None else "-", fmt(h["median"], 2) if h is not None else "-"])
     b.append(Block("table", rows=rows))
+    b.extend(ellipse_blocks(summary, laws))
+    b.extend(navigation_blocks(summary, laws, setup))
     for name, caption in figs:
-        if name == "fig11_deploy_box.png":
+        if name in ("fig11_deploy_box.png", "fig13_deploy_ellipses.png"):
             b.append(Block("figure", caption, path=name))
+    return b
+
+
+def ellipse_blocks(summary: pd.DataFrame, laws: list[str]) -> list[Block]:
+    """Per law: the 99 % deploy ellipse of the true deploy points in the target's frame, and the along-track miss."""
+    if "along_track_miss_km" not in set(summary["quantity"]):
+        return []
+    b = [Block("p", "Where the parachute deploys, true position in the target's frame (along the entry-to-target "
+                    "great circle, positive past the target; crossrange positive to its right; "
+                    "entryguide.flight.target): the 99 % deploy ellipse of the runs `ok`, from their sample covariance "
+                    "and the chi-square quantile with two degrees of freedom (9.21), and the share of the runs inside "
+                    "it (99 % for a Gaussian scatter).")]
+    rows = [["Law", "centre along / cross (km)", "semi-axes (km)", "major axis from along-track (deg)", "area (km^2)",
+             "runs inside", "along-track miss p99 of abs (km)", "miss distance p99 (km)"]]
+    for law in laws:
+        r = summary_row(summary, law, "along_track_miss_km")
+        a = summary_row(summary, law, "abs_along_track_miss_km")
+        d = summary_row(summary, law, "miss_distance_km")
+        rows.append([law_heading(law), f"{fmt(r['ellipse_center_along_km'], 3)} / {fmt(r['ellipse_center_cross_km'], 3)}",
+                     f"{fmt(r['ellipse_semi_major_km'], 3)} x {fmt(r['ellipse_semi_minor_km'], 3)}",
+                     fmt(r["ellipse_orientation_deg"], 1), fmt(r["ellipse_area_km2"], 3),
+                     f"{r['ellipse_share_inside'] * 100:.1f} %", fmt(a["p99"], 3), fmt(d["p99"], 3)])
+    b.append(Block("table", rows=rows))
+    return b
+
+
+def navigation_blocks(summary: pd.DataFrame, laws: list[str], setup: Setup) -> list[Block]:
+    """With navigation on: what the vehicle believed at deploy against where it was."""
+    if "nav_position_error_km" not in set(summary["quantity"]):
+        return []
+    nav = setup.navigation
+    b = [Block("p", f"Navigation is on: the laws, the lateral logic and the trigger read a state dead-reckoned from "
+                    f"an entry state known to {nav.position_error_km:g} km and {nav.velocity_error_ms:g} m/s (3-sigma "
+                    "per component) with the accelerometers of `[sensors]`; the scores above are on the true state. "
+                    "The navigated minus the true state at deploy:")]
+    rows = [["Law", "position error (km): median", "p99", "along-track (km): p01", "p99", "crossrange (km): p01", "p99",
+             "speed (m/s): p01", "p99"]]
+    for law in laws:
+        p = summary_row(summary, law, "nav_position_error_km")
+        a = summary_row(summary, law, "nav_along_track_error_km")
+        c = summary_row(summary, law, "nav_crossrange_error_km")
+        v = summary_row(summary, law, "nav_speed_error_ms")
+        rows.append([law_heading(law), fmt(p["median"], 3), fmt(p["p99"], 3), fmt(a["p01"], 3), fmt(a["p99"], 3),
+                     fmt(c["p01"], 3), fmt(c["p99"], 3), fmt(v["p01"], 2), fmt(v["p99"], 2)])
+    b.append(Block("table", rows=rows))
     return b

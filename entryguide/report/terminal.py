@@ -9,9 +9,10 @@ from pathlib import Path
 SINGLE_JSON_KEYS = (
     "status", "t_final_s", "h_final_km", "v_final_kms", "downrange_km", "downrange_error_km", "altitude_error_km",
     "crossrange_km", "lon_deg", "lat_deg", "gamma_final_deg", "saturation_time_s", "max_abs_drag_error_ms2",
-    "t_activation_s", "range_to_target_km", "crossrange_to_target_km", "peak_decel_g", "t_peak_decel_s",
-    "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2", "heat_load_jcm2", "mach_final", "dynamic_pressure_final_pa",
-    "in_deploy_box",
+    "t_activation_s", "along_track_miss_km", "miss_distance_km", "peak_decel_g", "t_peak_decel_s",
+    "peak_dynamic_pressure_kpa", "t_peak_dynamic_pressure_s", "h_peak_dynamic_pressure_km", "peak_heat_rate_wcm2",
+    "t_peak_heat_rate_s", "h_peak_heat_rate_km", "heat_load_jcm2", "temperature_final_k", "mach_final",
+    "dynamic_pressure_final_pa", "in_deploy_box", "deploy_cause",
 )
 
 
@@ -171,13 +172,18 @@ def single_report(flight, stored: dict | None = None, written: list | None = Non
         f"altitude error       {t['altitude_error_km']:+.4f} km   (final {t['h_final_km']:.4f} km, "
         f"target {setup.targets.altitude_final_km:g} km)",
         f"crossrange           {t['crossrange_km']:+.3f} km   (lon {t['lon_deg']:.4f} deg, lat {t['lat_deg']:.4f} deg)",
+        f"from the target      {t['along_track_miss_km']:+.3f} km along the track (+: past it), "
+        f"{t['miss_distance_km']:.3f} km away",
         f"time in saturation   {t['saturation_time_s']:.2f} s",
         f"max |drag error|     {t['max_abs_drag_error_ms2']:.4f} m/s^2   (feedback on {act})",
         f"peak deceleration    {t['peak_decel_g']:.3f} g   (at {t['t_peak_decel_s']:.1f} s; Earth g)",
-        f"peak dyn. pressure   {t['peak_dynamic_pressure_kpa']:.3f} kPa",
-        f"peak heat rate       {t['peak_heat_rate_wcm2']:.2f} W/cm^2   (heat load {t['heat_load_jcm2']:.0f} J/cm^2; "
+        f"peak dyn. pressure   {t['peak_dynamic_pressure_kpa']:.3f} kPa   (at {t['t_peak_dynamic_pressure_s']:.1f} s, "
+        f"{t['h_peak_dynamic_pressure_km']:.2f} km)",
+        f"peak heat rate       {t['peak_heat_rate_wcm2']:.2f} W/cm^2   (at {t['t_peak_heat_rate_s']:.1f} s, "
+        f"{t['h_peak_heat_rate_km']:.2f} km; heat load {t['heat_load_jcm2']:.0f} J/cm^2; "
         f"stagnation point, Sutton-Graves, nose radius {setup.vehicle.nose_radius_m:g} m)",
-        f"at the end           Mach {t['mach_final']:.3f}, dynamic pressure {t['dynamic_pressure_final_pa']:.1f} Pa: "
+        f"at the end           Mach {t['mach_final']:.3f} (T {t['temperature_final_k']:.1f} K), dynamic pressure "
+        f"{t['dynamic_pressure_final_pa']:.1f} Pa: "
         + ("inside" if t["in_deploy_box"] else "outside") + " the deploy box (Mach "
         f"{setup.targets.deploy.mach_min:g}-{setup.targets.deploy.mach_max:g}, "
         f"{setup.targets.deploy.dynamic_pressure_min_pa:g}-{setup.targets.deploy.dynamic_pressure_max_pa:g} Pa, "

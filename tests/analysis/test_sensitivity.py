@@ -157,3 +157,25 @@ def test_sobol_table_flags_what_a_tiny_design_cannot_resolve():
     assert flagged[t["input"].isin(["x0", "x1"])].any()
     table = t.assign(law="hgogl", output="downrange", method="Sobol", runs_not_ok=0)
     assert "Ranking **not resolved**" in markdown(table)
+
+
+def test_first_orders_above_their_totals_or_summing_above_one_are_called_not_converged(monkeypatch):
+    """Exact indices have S_i <= S_Ti and sum S_i <= 1: estimates that break either are flagged (the issue's
+    campaign: density 0.284 > 0.248, sum 1.22).  SALib's estimates are replaced by those numbers."""
+    from entryguide.analysis import sensitivity
+
+    est = {"S1": np.array([0.284, 0.55, 0.3, 0.086]), "S1_conf": np.full(4, 0.05),
+           "ST": np.array([0.248, 0.6, 0.35, 0.1]), "ST_conf": np.full(4, 0.05)}
+    monkeypatch.setattr(sensitivity, "_sobol", lambda problem, y, seed: est)
+    problem = {"num_vars": 4, "names": ["density", "cd", "cl", "mass"], "bounds": [[0.0, 1.0]] * 4}
+    t = sensitivity.sobol_table(problem, np.zeros(6 * 8), seed=0)
+    assert t["first_order_above_total"].tolist() == [True, False, False, False]
+    assert t["first_order_sum_above_one"].all()  # 1.22
+    text = sensitivity.markdown(t.assign(law="hgogl", output="downrange", method="Sobol", runs_not_ok=0))
+    assert "| density | 0.284 +- 0.050" in text and "first order above total |" in text
+    assert "**Not converged**: first order above total for density and first orders summing above 1" in text
+    est.update(S1=np.array([0.2, 0.5, 0.2, 0.05]))  # below the totals, sum 0.95: no flag
+    t = sensitivity.sobol_table(problem, np.zeros(6 * 8), seed=0)
+    assert not t["first_order_above_total"].any() and not t["first_order_sum_above_one"].any()
+    assert "Not converged" not in sensitivity.markdown(t.assign(law="hgogl", output="downrange", method="Sobol",
+                                                                 runs_not_ok=0))

@@ -82,13 +82,13 @@ def test_existing_cluster_at_an_address(tmp_path, local_baseline, cluster):
 
 
 def test_existing_cluster_flies_the_realistic_campaign_as_local_processes(tmp_path, cluster):
-    """Every dispersion of mars-realistic.toml (a Gauss-Markov density tabulated per run, accelerometer noise,
+    """Every dispersion of mars-realistic-fixed-vf.toml (a Gauss-Markov density tabulated per run, accelerometer noise,
     navigation errors) and the flight-like loop (1 Hz guidance, actuator, reversals): the same files."""
     import dataclasses
 
     from entryguide.config.parse import load_config
 
-    cfg = load_config(Path(__file__).resolve().parents[2] / "configs" / "mars-realistic.toml")
+    cfg = load_config(Path(__file__).resolve().parents[2] / "configs" / "mars-realistic-fixed-vf.toml")
     cfg = dataclasses.replace(cfg, montecarlo=dataclasses.replace(cfg.montecarlo, runs=12, chunk_size=4))
     local = run_campaign(plan_with(cfg), tmp_path / "l", workers=1, progress=False)
     dask = run_campaign(plan_with(cfg), tmp_path / "d", backend="dask", scheduler=cluster.scheduler_address,

@@ -57,4 +57,4 @@ def test_campaigns_of_other_chunk_sizes_store_the_same_runs_and_each_refly_match
         for run in range(RUNS):
             stored = campaign.stored_run(run, law)
             assert mismatches(campaign.refly(run, law), stored) == [], (law, run)
-    assert np.isfinite(flown[0]["range_to_target_km"]).all()
+    assert np.isfinite(flown[0]["along_track_miss_km"]).all()

@@ -125,8 +125,8 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
                 "downrange_error_km", "altitude_error_km", "crossrange_km", "saturation_time_s",
                 "max_abs_drag_error_ms2", "altitude_floor_km", "downrange_lift_up_km", "lift_up_status",
                 "downrange_lift_down_km", "lift_down_status", "downrange_bound_km", "downrange_excess_km",
-                "altitude_residual_km", "downrange_loop_bound_km", "downrange_loop_excess_km", "range_to_target_km",
-                "crossrange_to_target_km"}
+                "altitude_residual_km", "downrange_loop_reach_km", "downrange_beyond_loop_reach_km", "along_track_miss_km",
+                "miss_distance_km", "deploy_cause", "temperature_final_k"}
     assert required <= set(runs.columns)
     assert len(runs) == 80 and not runs.duplicated(["law", "run"]).any()
     # bound columns from their definitions (entryguide.flight.bounds), and the same for both laws (one per draw)
@@ -149,10 +149,13 @@ def test_outputs_and_summary_equal_statistics_of_runs_parquet(baseline):
     assert set(summary["quantity"]) == {"downrange_error_km", "altitude_error_km", "abs_downrange_error_km",
                                         "abs_altitude_error_km", "downrange_excess_km", "altitude_residual_km",
                                         "downrange_bound_km", "altitude_floor_km", "crossrange_km",
-                                        "abs_crossrange_km", "reversals", "downrange_loop_excess_km",
-                                        "downrange_loop_bound_km", "range_to_target_km", "abs_range_to_target_km",
-                                        "peak_decel_g", "peak_dynamic_pressure_kpa", "peak_heat_rate_wcm2",
-                                        "heat_load_jcm2", "mach_final", "dynamic_pressure_final_pa"}
+                                        "abs_crossrange_km", "reversals", "downrange_beyond_loop_reach_km",
+                                        "downrange_loop_reach_km", "along_track_miss_km", "abs_along_track_miss_km",
+                                        "miss_distance_km", "peak_decel_g", "peak_dynamic_pressure_kpa",
+                                        "peak_heat_rate_wcm2", "heat_load_jcm2", "t_peak_decel_s",
+                                        "t_peak_dynamic_pressure_s", "h_peak_dynamic_pressure_km",
+                                        "t_peak_heat_rate_s", "h_peak_heat_rate_km", "mach_final",
+                                        "dynamic_pressure_final_pa", "h_final_km", "v_final_kms", "t_final_s"}
     for _, row in summary.iterrows():
         ok = runs[(runs["law"] == row["law"]) & (runs["status"] == "ok")]
         q = row["quantity"]

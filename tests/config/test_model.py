@@ -61,7 +61,23 @@ EXPECTED = {  # slot: SI value, written again from SETUP and FACTORS
     ly.P_LAT_ENABLE_DRAG: 1.75, ly.P_COS_BANK_MAX: math.cos(20.0 * DEG),
     ly.P_TARGET_LON: 12.0 * DEG, ly.P_TARGET_LAT: 0.7 * DEG,
     ly.P_LAW_FEEDBACK: 1.0,  # hgogl is a feedback law; its own cycle and reference rates: none
+    ly.P_GAS_CONSTANT: 190.0, ly.P_GAS_GAMMA: 1.3,
+    ly.P_WINDOW_MIN: 450.0, ly.P_WINDOW_MAX: 550.0,  # [targets.deploy]: the velocity trigger's default window, m/s
 }
+
+
+def _unit(lon_deg, lat_deg):
+    lon, lat = lon_deg * DEG, lat_deg * DEG
+    return np.array([math.cos(lat) * math.cos(lon), math.cos(lat) * math.sin(lon), math.sin(lat)])
+
+
+# the target frame of the range trigger: the target's unit vector, and the track's direction there (away from
+# the entry point: -e0's part normal to e_t, normalised)
+E_TARGET, E_ENTRY = _unit(12.0, 0.7), _unit(1.5, -2.5)
+ALONG = E_TARGET * (E_ENTRY @ E_TARGET) - E_ENTRY
+ALONG /= np.linalg.norm(ALONG)
+EXPECTED.update({ly.P_TARGET_X: E_TARGET[0], ly.P_TARGET_Y: E_TARGET[1], ly.P_TARGET_Z: E_TARGET[2],
+                 ly.P_ALONG_X: ALONG[0], ly.P_ALONG_Y: ALONG[1], ly.P_ALONG_Z: ALONG[2]})
 
 
 def test_parameter_vector_writes_every_generic_slot_in_si():
@@ -69,7 +85,7 @@ def test_parameter_vector_writes_every_generic_slot_in_si():
     assert prm.shape == (ly.N_PARAM,)
     names = {v: k for k, v in vars(ly).items() if k.startswith("P_") and type(v) is int}
     for slot in range(ly.P_LAW0):
-        assert prm[slot] == pytest.approx(EXPECTED.get(slot, 0.0), rel=1e-15, abs=0.0), names[slot]
+        assert prm[slot] == pytest.approx(EXPECTED.get(slot, 0.0), rel=1e-13, abs=1e-15), names[slot]
     # the law's block: hgogl's k1, k2 derived from [nussbaum] (alpha2 / eps0^2, alpha1 / eps0: the paper's defaults)
     assert prm[ly.P_LAW0:ly.P_LAW0 + 2] == pytest.approx([3.0 / 6.5**2, 1.982 / 6.5], rel=1e-15)
     assert not prm[ly.P_LAW0 + 2:].any()

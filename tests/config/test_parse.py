@@ -173,7 +173,7 @@ def test_merged_tables_sets_an_overlays_keys_over_a_configuration_table_by_table
 
 def test_an_overlay_sets_keys_over_a_config_file_and_keeps_the_rest():
     root = Path(__file__).resolve().parents[2]
-    path = root / "configs" / "mars-realistic.toml"
+    path = root / "configs" / "mars-realistic-fixed-vf.toml"
     plain = load_config(path)
     over = load_config(path, overlay={"atmosphere": {"perturbation": {"model": "none"}}, "fnpeg": {"cycle_s": 2.0}})
     assert plain.atmosphere.model == "gauss-markov" and over.atmosphere.model == "none"

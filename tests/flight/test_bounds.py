@@ -114,12 +114,12 @@ def test_join_bounds_pairs_every_law_with_its_draw():
     part = pa.table({"law": ["a", "a"], "run": [4, 5], "downrange_error_km": [-5.0, 3.0],
                      "altitude_error_km": [0.5, -1.0]})
     bounds = {"run": [4, 5], **{k: [np.nan, np.nan] for k in BOUND_COLUMNS}}
-    bounds.update(altitude_floor_km=[0.4, -1.5], downrange_bound_km=[-6.0, 0.0], downrange_loop_bound_km=[-4.5, 2.0])
+    bounds.update(altitude_floor_km=[0.4, -1.5], downrange_bound_km=[-6.0, 0.0], downrange_loop_reach_km=[-4.5, 2.0])
     joined = join_bounds(part, pa.table(bounds))
     assert joined.column_names == ["law", "run", "downrange_error_km", "altitude_error_km", *BOUND_COLUMNS,
-                                   "downrange_excess_km", "altitude_residual_km", "downrange_loop_excess_km"]
+                                   "downrange_excess_km", "altitude_residual_km", "downrange_beyond_loop_reach_km"]
     np.testing.assert_allclose(joined.column("downrange_excess_km").to_numpy(), [-1.0, 3.0])  # |e| - |bound|
-    np.testing.assert_allclose(joined.column("downrange_loop_excess_km").to_numpy(), [0.5, 1.0])  # |e| - |loop|
+    np.testing.assert_allclose(joined.column("downrange_beyond_loop_reach_km").to_numpy(), [0.5, 1.0])  # |e| - |loop|
     np.testing.assert_allclose(joined.column("altitude_residual_km").to_numpy(), [0.1, 0.5])  # e - floor
     with pytest.raises(ValueError, match="does not hold the runs"):
         join_bounds(part, pa.table({**bounds, "run": [5, 4]}))
@@ -150,7 +150,7 @@ def test_one_switch_to_lift_down_goes_at_most_the_stated_margin_beyond_lift_up(r
     assert bb.bang_bang_downrange_km(setup, row, np.array([3000.0]), 1.0)[0] < lift_up - 10.0
 
 
-def test_in_the_paper_loop_the_physical_and_the_loop_bound_are_the_same_flights(reference):
+def test_in_the_paper_loop_the_physical_bound_and_the_loop_reach_are_the_same_flights(reference):
     """The paper's loop is the ideal one: flying the lift extremes in it and in physical_setup gives the
     same columns bit for bit, and fly_bounds' two bounds are identical."""
     from entryguide.flight.bounds import fly_lift_extremes, physical_setup
@@ -161,13 +161,13 @@ def test_in_the_paper_loop_the_physical_and_the_loop_bound_are_the_same_flights(
     for key in a:
         np.testing.assert_array_equal(a[key], b[key])
     cols = fly_bounds(setup, reference, f)
-    np.testing.assert_array_equal(cols["downrange_bound_km"], cols["downrange_loop_bound_km"])
+    np.testing.assert_array_equal(cols["downrange_bound_km"], cols["downrange_loop_reach_km"])
     np.testing.assert_array_equal(cols["downrange_lift_up_km"], cols["downrange_loop_lift_up_km"])
 
 
 def test_in_the_flight_loop_the_physical_bound_ignores_the_loop(reference):
     """configs/flight.toml changes only the loop: its physical bound equals the paper loop's bit for bit,
-    while its loop bound flies the 15 deg minimum bank (shorter lift up, within 2 % of an ideal-loop
+    while its loop reach flies the 15 deg minimum bank (shorter lift up, within 2 % of an ideal-loop
     flight at constant 15 deg, which it is but for the actuator at reversals)."""
     from pathlib import Path
 

@@ -130,8 +130,13 @@ def test_a_drawn_profile_reaches_the_flight_without_its_file(tmp_path, reference
     prm = parameter_vector(setup, "hgogl", params=law_parameters(setup, "hgogl"), ref_dt=reference.dt_s)
     rows = pd.concat([_one("atmosphere_profile", 0), _one("atmosphere_profile", 1)], ignore_index=True)
     batch = run_parameters(prm, rows, model)
-    assert batch.shape == (2, ly.N_PARAM + 31) and (batch[:, ly.P_ATM_N] == 31).all()
-    assert (batch[0, ly.N_PARAM:] == 1.0).all() and (batch[1, ly.N_PARAM:] == 1.2).all()
+    assert batch.shape == (2, ly.N_PARAM + 2 * 31) and (batch[:, ly.P_ATM_N] == 31).all()
+    nodes = slice(ly.N_PARAM, ly.N_PARAM + 31)
+    assert (batch[0, nodes] == 1.0).all() and (batch[1, nodes] == 1.2).all()
+    # then each node's hydrostatic temperature: a constant ratio keeps the isothermal g0 hs / R
+    pl = setup.planet
+    isothermal = pl.mu_m3s2 / (pl.radius_km * 1e3) ** 2 * pl.scale_height_m / pl.gas_constant_jkgk
+    np.testing.assert_allclose(batch[:, ly.N_PARAM + 31:], isothermal, rtol=1e-12)
     high = fly_entry(setup, "hgogl", reference=reference, draws=rows.iloc[[1]], model=model).terminal
     low = fly_entry(setup, "hgogl", reference=reference, draws=rows.iloc[[0]], model=model).terminal
     dense = fly_entry(setup, "hgogl", reference=reference, draws=_one("density_factor", 1.2)).terminal
@@ -195,7 +200,7 @@ def test_the_atmosphere_and_the_noise_reach_the_flight(model, reference):
     prm = parameter_vector(setup, "hgogl", params=law_parameters(setup, "hgogl"), ref_dt=reference.dt_s)
     batch = run_parameters(prm, row, model)
     if model.atmosphere.model != "none":
-        assert batch[0, ly.P_ATM_N] == 141 and batch.shape[1] == ly.N_PARAM + 141
+        assert batch[0, ly.P_ATM_N] == 141 and batch.shape[1] == ly.N_PARAM + 2 * 141  # densities, temperatures
     else:
         assert batch[0, ly.P_ACC_NOISE_D] == 0.05 and batch[0, ly.P_NOISE_SEED_LO] == 12345.0
     a = fly_entry(setup, "hgogl", reference=reference, draws=row, model=model).terminal
@@ -207,7 +212,7 @@ def test_the_atmosphere_and_the_noise_reach_the_flight(model, reference):
 def test_mars_realistic_config_loads_with_every_dispersion_recorded():
     from pathlib import Path
 
-    cfg = load_config(Path(__file__).resolve().parents[2] / "configs" / "mars-realistic.toml")
+    cfg = load_config(Path(__file__).resolve().parents[2] / "configs" / "mars-realistic-fixed-vf.toml")
     draws = sample_draws(dataclasses.replace(cfg, montecarlo=dataclasses.replace(cfg.montecarlo, runs=5)))
     for name in cfg.dispersions:
         assert next(d.column for d in DISPERSED if d.name == name) in draws.columns

@@ -3,7 +3,7 @@ great circle, the record buffer's size, the parameters a law flies with.
 
 Oracles: each column's unit conversion written again (km, km/s, deg, Earth g 9.80665 m/s^2, kPa, W/cm^2,
 J/cm^2), the cross-track distance of spherical trigonometry (haversine and initial bearings, not the code's
-cross products), NASA Glenn's Mars temperature fit for the Mach number, and hand-counted buffer sizes.
+cross products), sqrt(gamma R T) of the flown temperature for the Mach number, and hand-counted buffer sizes.
 """
 import math
 from dataclasses import replace
@@ -13,6 +13,7 @@ import pytest
 
 from entryguide.config.model import Actuator, Factors, Lateral, Setup
 from entryguide.core import layout as ly
+from entryguide.flight.target import track_normal
 from entryguide.flight.simulate import (
     campaign_setup,
     factor_matrix,
@@ -20,7 +21,6 @@ from entryguide.flight.simulate import (
     record_capacity,
     record_every,
     terminal_table,
-    track_normal,
     trajectory_frame,
 )
 from entryguide.laws.nussbaum import kernels as nussbaum
@@ -55,6 +55,7 @@ def _out_row(h_km=9.5, lon_deg=12.1, lat_deg=0.3, v_ms=503.0, gamma_deg=-11.0, s
     out[ly.O_REVERSALS], out[ly.O_MAX_ABS_BANK_RATE], out[ly.O_MAX_ABS_BANK_ACCEL] = 3.0, 0.2, 0.05
     out[ly.O_PEAK_DECEL], out[ly.O_T_PEAK_DECEL], out[ly.O_PEAK_DYN_PRESSURE] = 98.0665, 101.4, 12345.0
     out[ly.O_PEAK_HEAT_RATE], out[ly.O_HEAT_LOAD], out[ly.O_FINAL_DYN_PRESSURE] = 2.5e5, 4.0e7, 600.0
+    out[ly.O_TEMPERATURE_FINAL], out[ly.O_DEPLOY_CAUSE] = 220.0, 0.0
     return out
 
 
@@ -79,9 +80,10 @@ def test_terminal_table_converts_every_column_to_its_unit():
     assert one["peak_heat_rate_wcm2"] == pytest.approx(25.0, rel=1e-15)  # W/m^2 -> W/cm^2
     assert one["heat_load_jcm2"] == pytest.approx(4000.0, rel=1e-15)  # J/m^2 -> J/cm^2
     assert one["dynamic_pressure_final_pa"] == 600.0
-    kelvin = -23.4 - 0.00222 * 9500.0 + 273.15  # NASA Glenn's fit above 7000 m
-    assert one["mach_final"] == pytest.approx(503.0 / math.sqrt(1.29 * 191.8 * kelvin), rel=1e-12)
-    assert bool(one["in_deploy_box"])  # Mach 2.14, 600 Pa, 9.5 km: inside MSL's box
+    assert one["temperature_final_k"] == 220.0
+    assert one["mach_final"] == pytest.approx(503.0 / math.sqrt(1.29 * 191.8 * 220.0), rel=1e-12)  # CO2: 1.29, 191.8
+    assert bool(one["in_deploy_box"])  # Mach 2.16, 600 Pa, 9.5 km: inside MSL's box
+    assert one["deploy_cause"] == "velocity"
     assert one["max_abs_nussbaum_x"] == 0.0123  # the law's monitor, named by the law
     assert "max_abs_nussbaum_x" not in terminal_table(setup, _out_row())  # no law, no monitor column
 
@@ -91,6 +93,7 @@ def test_statuses_are_named_and_a_failed_run_is_outside_the_deploy_box():
     t = terminal_table(Setup(), rows, "hgogl")
     assert list(t["status"]) == ["ok", "ground_impact", "skip_out", "time_limit", "non_finite", "buffer_full"]
     assert t["in_deploy_box"].tolist() == [True] + [False] * 5
+    assert t["deploy_cause"].tolist() == ["velocity"] + ["none"] * 5
     assert all(len(v) == len(rows) for v in t.values())
 
 
@@ -103,7 +106,6 @@ def test_crossrange_is_the_cross_track_distance_from_the_entry_target_great_circ
                     targets=replace(setup.targets, longitude_deg=target[0], latitude_deg=target[1]))
     t = terminal_table(setup, _out_row(lon_deg=point[0], lat_deg=point[1]))
     assert t["crossrange_km"][0] == pytest.approx(_cross_track_km(entry, target, point), rel=1e-10, abs=1e-9)
-    assert t["crossrange_km"][0] == pytest.approx(t["crossrange_to_target_km"][0], abs=1e-9)
 
 
 def test_with_the_target_on_the_entry_point_the_crossrange_is_from_the_initial_ground_track():

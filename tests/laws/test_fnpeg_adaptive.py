@@ -19,7 +19,7 @@ from entryguide.laws.fnpeg import kernels as fnpeg
 from entryguide.laws.fnpeg_adaptive import kernels as fa
 
 ROOT = Path(__file__).resolve().parents[2]
-REALISTIC = ROOT / "configs" / "mars-realistic.toml"
+REALISTIC = ROOT / "configs" / "mars-realistic-fixed-vf.toml"
 DISPERSED = Factors(1.03, 0.85, 0.8, 1.2)
 LAW = "fnpeg-adaptive"
 # what a law must never read: the plant's dispersions, the sensor and navigation errors, the noise seed, the

@@ -112,14 +112,17 @@ def test_module_slot_names_lie_inside_the_laws_own_blocks(spec):
 
 
 def test_layout_blocks_do_not_overlap():
-    """The generic slots of each array are distinct and end where the law's block begins."""
-    for prefix, law0, total, n_law in (("Y_", ly.Y_LAW0, ly.N_STATE, ly.N_LAW_STATE),
+    """The generic slots of each array are distinct and end where the law's block begins; the state's
+    navigation block (issue 35: the navigated plant, N_PLANT slots, and the held accelerometer noise) follows it."""
+    for prefix, law0, total, n_law in (("Y_", ly.Y_LAW0, ly.Y_NAV0, ly.N_LAW_STATE),
                                         ("P_", ly.P_LAW0, ly.N_PARAM, ly.N_LAW_PARAM),
                                         ("A_", ly.A_LAW0, ly.A_SWITCH0, ly.N_LAW_AUX)):
         generic = sorted(v for k, v in vars(ly).items() if k.startswith(prefix) and k != prefix + "LAW0"
-                         and k != "A_SWITCH0" and type(v) is int)
+                         and k != "A_SWITCH0" and not k.startswith("Y_NAV") and type(v) is int)
         assert generic == list(range(law0)), prefix  # 0 .. law0-1, each once
         assert total == law0 + n_law
+    assert (ly.Y_NAV_NOISE_D, ly.Y_NAV_NOISE_L, ly.N_STATE) == (ly.Y_NAV0 + ly.N_PLANT, ly.Y_NAV0 + ly.N_PLANT + 1,
+                                                                  ly.Y_NAV0 + ly.N_PLANT + 2)
     assert ly.N_AUX == ly.A_SWITCH0 + ly.N_SWITCH
     m_slots = sorted(v for k, v in vars(ly).items() if k.startswith("M_") and type(v) is int)
     assert m_slots == list(range(ly.N_MEAS))

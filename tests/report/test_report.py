@@ -27,13 +27,13 @@ def test_report_files_and_figures_are_valid_pngs(report_dir):
     md = (report_dir / "report.md").read_text()
     html = (report_dir / "report.html").read_text()
     figures = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
-    assert len(figures) == 11
+    assert len(figures) == 12
     for name in figures:
         data = (report_dir / name).read_bytes()
         assert data.startswith(PNG_SIGNATURE)
         img = mpimg.imread(report_dir / name)
         assert img.shape[0] > 200 and img.shape[1] > 300
-    assert html.count("data:image/png;base64,") == 11  # self-contained
+    assert html.count("data:image/png;base64,") == 12  # self-contained
     assert "src='fig" not in html
 
 

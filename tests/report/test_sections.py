@@ -37,6 +37,7 @@ def _summary_row(law, quantity, base, **more):
         row.setdefault(k, base + 0.5)
         row[f"{k}_ci_low"], row[f"{k}_ci_high"] = base, base + 1.0
     row["p99865_ci_high"] = math.inf  # 3-sigma high: not pinned by few runs
+    row["n_ok"] = 1000
     row.update(more)
     return row
 
@@ -69,7 +70,7 @@ def test_table3_has_signed_and_absolute_rows_per_law_and_the_printed_rows_of_a_s
     tails = blocks[-1].rows
     assert tails[1][:2] == ["nussbaum", "Absolute downrange error (km)"]
     assert tails[1][2] == "0.2550 [0.2500, 1.2500]" and tails[1][3] == "0.2570 [0.2500, 1.2500]"  # p01, p99
-    assert tails[1][5] == "0.7500 [0.2500, above the sample]"  # the 99.865th
+    assert tails[1][5] == "needs at least 2731 runs"  # the 99.865th: its interval is open above
 
 
 def test_without_a_study_table3_says_nothing_of_published_statistics():
@@ -99,7 +100,7 @@ def test_loads_section_has_the_tails_of_each_load_with_the_3_sigma_interval():
     blocks = loads_blocks(_with(_summary(["hgogl"]), *loads), ["hgogl"], Setup())
     assert "k = 0.00019027 kg^0.5/m and nose radius 1.125 m" in blocks[1].text
     rows = blocks[2].rows
-    assert rows[1] == ["hgogl", "Peak deceleration (Earth g)", "9.004", "9.007", "9.500 [9.000, above the sample]",
+    assert rows[1] == ["hgogl", "Peak deceleration (Earth g)", "9.004", "9.007", "needs at least 2731 runs",
                        "9.001"]
     assert [r[1] for r in rows[1:]] == ["Peak deceleration (Earth g)", "Peak dynamic pressure (kPa)",
                                         "Peak heat rate (W/cm^2)", "Heat load (J/cm^2)"]
@@ -107,11 +108,13 @@ def test_loads_section_has_the_tails_of_each_load_with_the_3_sigma_interval():
 
 def test_deploy_section_gives_the_share_inside_the_box_and_the_final_mach_and_pressure(tmp_path):
     rows = [_summary_row("nussbaum", "mach_final", 2.0, in_deploy_box_share=0.975),
-            _summary_row("nussbaum", "dynamic_pressure_final_pa", 600.0, in_deploy_box_share=0.975)]
+            _summary_row("nussbaum", "dynamic_pressure_final_pa", 600.0, in_deploy_box_share=0.975),
+            _summary_row("nussbaum", "h_final_km", 10.0, in_deploy_box_share=0.975)]
     figs = [("fig11_deploy_box.png", "the box"), ("fig9_bounds.png", "bounds")]
     blocks = deploy_blocks(_with(_summary(["nussbaum"]), *rows), None, ["nussbaum"], Setup(), figs)
     assert "Mach 1.1 to 2.2, dynamic pressure 250 to 850 Pa, altitude at least 5 km" in blocks[1].text
-    assert blocks[2].rows[1] == ["nussbaum", "97.5 %", "2.005", "2.004", "2.007", "600.0", "600.0", "600.0"]
+    assert blocks[2].rows[1] == ["nussbaum", "97.5 %", "2.005", "2.004", "2.007", "600.0", "600.0", "600.0",
+                                 "10.01", "10.00"]  # 1st percentile, median: the altitude's low side
     assert [b.path for b in blocks if b.kind == "figure"] == ["fig11_deploy_box.png"]
     assert deploy_blocks(_summary(), None, ["nussbaum"], Setup(), figs) == []
 

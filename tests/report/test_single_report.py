@@ -33,7 +33,7 @@ def test_single_says_what_the_configuration_disperses_that_it_does_not_fly():
     assert "gauss-markov atmosphere perturbation" in line and "entryguide single --from DIR --run N" in line
     obj = json.loads(_single("--config", str(CONFIGS / "gauss-markov.toml"), "--json"))
     assert obj["not_flown"] == ["gauss-markov atmosphere perturbation"]
-    obj = json.loads(_single("--config", str(CONFIGS / "mars-realistic.toml"), "--json"))
+    obj = json.loads(_single("--config", str(CONFIGS / "mars-realistic-fixed-vf.toml"), "--json"))
     assert {"entry-state dispersions", "sensor errors", "accelerometer noise"} <= set(obj["not_flown"])
     # the paper's set-up: Table 2's factors are single's own options, nothing is left out
     assert "not flown" not in _single()

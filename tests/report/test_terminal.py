@@ -28,10 +28,11 @@ TERMINAL = {
     "status": "ok", "t_final_s": 226.0821, "h_final_km": 10.0386, "v_final_kms": 0.503, "downrange_km": 723.3109,
     "downrange_error_km": -0.0091, "altitude_error_km": 0.0386, "crossrange_km": 42.1427, "lon_deg": 12.1236,
     "lat_deg": -0.7107, "gamma_final_deg": -16.53, "saturation_time_s": 3.25, "max_abs_drag_error_ms2": 0.00253,
-    "t_activation_s": 33.1289, "range_to_target_km": 45.0, "crossrange_to_target_km": 42.1427, "peak_decel_g": 9.876,
-    "t_peak_decel_s": 101.44, "peak_dynamic_pressure_kpa": 11.234, "peak_heat_rate_wcm2": 27.345,
-    "heat_load_jcm2": 2345.6, "mach_final": 2.124, "dynamic_pressure_final_pa": 686.25, "in_deploy_box": True,
-    "reversals": 0, "reversal_times_s": [],
+    "t_activation_s": 33.1289, "along_track_miss_km": -45.0, "miss_distance_km": 61.6, "peak_decel_g": 9.876,
+    "t_peak_decel_s": 101.44, "peak_dynamic_pressure_kpa": 11.234, "t_peak_dynamic_pressure_s": 99.5,
+    "h_peak_dynamic_pressure_km": 31.2, "peak_heat_rate_wcm2": 27.345, "t_peak_heat_rate_s": 80.25,
+    "h_peak_heat_rate_km": 41.5, "heat_load_jcm2": 2345.6, "temperature_final_k": 212.5, "mach_final": 2.124, "dynamic_pressure_final_pa": 686.25, "in_deploy_box": True,
+    "deploy_cause": "velocity", "reversals": 0, "reversal_times_s": [],
 }
 
 
@@ -47,16 +48,17 @@ def test_single_report_prints_each_figure_with_its_unit():
     assert lines[3] == "downrange error      -0.0091 km   (flown 723.3109 km, target 723.32 km)"
     assert lines[4] == "altitude error       +0.0386 km   (final 10.0386 km, target 10 km)"
     assert lines[5] == "crossrange           +42.143 km   (lon 12.1236 deg, lat -0.7107 deg)"
-    assert lines[6] == "time in saturation   3.25 s"
-    assert lines[7] == "max |drag error|     0.0025 m/s^2   (feedback on at 33.13 s)"
-    assert lines[8] == "peak deceleration    9.876 g   (at 101.4 s; Earth g)"
-    assert lines[9] == "peak dyn. pressure   11.234 kPa"
-    assert lines[10] == ("peak heat rate       27.34 W/cm^2   (heat load 2346 J/cm^2; stagnation point, Sutton-Graves, "
-                         "nose radius 1.125 m)")
-    assert lines[11] == ("at the end           Mach 2.124, dynamic pressure 686.2 Pa: inside the deploy box "
+    assert lines[6] == "from the target      -45.000 km along the track (+: past it), 61.600 km away"
+    assert lines[7] == "time in saturation   3.25 s"
+    assert lines[8] == "max |drag error|     0.0025 m/s^2   (feedback on at 33.13 s)"
+    assert lines[9] == "peak deceleration    9.876 g   (at 101.4 s; Earth g)"
+    assert lines[10] == "peak dyn. pressure   11.234 kPa   (at 99.5 s, 31.20 km)"
+    assert lines[11] == ("peak heat rate       27.34 W/cm^2   (at 80.2 s, 41.50 km; heat load 2346 J/cm^2; stagnation "
+                         "point, Sutton-Graves, nose radius 1.125 m)")
+    assert lines[12] == ("at the end           Mach 2.124 (T 212.5 K), dynamic pressure 686.2 Pa: inside the deploy box "
                          "(Mach 1.1-2.2, 250-850 Pa, h >= 5 km)")
-    assert lines[12] == "bank reversals       none"
-    assert len(lines) == 13
+    assert lines[13] == "bank reversals       none"
+    assert len(lines) == 14
 
 
 def test_single_report_says_never_outside_the_reversals_and_what_it_wrote(tmp_path):

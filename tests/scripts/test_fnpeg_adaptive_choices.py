@@ -1,4 +1,4 @@
-"""scripts/fnpeg_adaptive_choices.py: its variants set the keys they say over mars-realistic.toml, and its
+"""scripts/fnpeg_adaptive_choices.py: its variants set the keys they say over mars-realistic-fixed-vf.toml, and its
 generated sentences say better or worse as the numbers do (figures written here by hand)."""
 import importlib.util
 import sys

@@ -23,7 +23,7 @@ LAW = Law(
     diagnostics=DIAGNOSTICS,
     derived_default=fnpeg.derived_default,
     reading=("fnpeg's predictor (the plant's model) with the drag ratio identified in altitude (a scale-height "
-             "trend and a Gauss-Markov shape, its defaults the uncertainty model of configs/mars-realistic.toml); "
+             "trend and a Gauss-Markov shape, its defaults the uncertainty model of configs/mars-realistic-fixed-vf.toml); "
              "under constant factors it flies like fnpeg, and where the density has no shape it does worse than "
              "fnpeg (entryguide/laws/fnpeg_adaptive/README.md)."),
     order=8,
