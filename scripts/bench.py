@@ -116,6 +116,9 @@ def variants_of(runs: int) -> list[tuple[str, dict, str]]:
     flight = tomllib.loads((CONFIGS / "flight.toml").read_text())
     realistic = tomllib.loads((CONFIGS / "mars-realistic-fixed-vf.toml").read_text())
     profiles = {"model": "profiles", "file": str(CONFIGS / "profiles-example.csv")}
+    mission = tomllib.loads((CONFIGS / "mars-realistic.toml").read_text())
+    velocity_end = {**mission, "targets": {**mission["targets"], "deploy": {"trigger": "velocity"}},
+                    "navigation": {"enabled": False}}
     return [
         ("paper loop (the law's plain build)", {}, "auto"),
         ("paper loop, the full loop build", {}, "full"),
@@ -129,7 +132,17 @@ def variants_of(runs: int) -> list[tuple[str, dict, str]]:
         ("Gauss-Markov atmosphere, 10 %", {"atmosphere": {"perturbation": {"model": "gauss-markov",
                                                                            "sigma_pct": 10.0}}}, "auto"),
         ("density profiles (configs/profiles-example.csv)", {"atmosphere": {"perturbation": profiles}}, "auto"),
+        (END_BASE, velocity_end, "auto"),
+        (END_NAV, {**velocity_end, "navigation": mission["navigation"]}, "auto"),
+        (END_RANGE, {**velocity_end, "targets": mission["targets"]}, "auto"),
+        (END_BOTH, mission, "auto"),
     ]
+
+
+END_BASE = "mars-realistic.toml, velocity trigger, navigation off"  #: the end of flight's costs (issue 35) against this
+END_NAV = "mars-realistic.toml, velocity trigger, navigation on"
+END_RANGE = "mars-realistic.toml, range trigger, navigation off"
+END_BOTH = "mars-realistic.toml as it is: range trigger, navigation on"
 
 
 def variants(args) -> None:
@@ -157,8 +170,22 @@ def variants(args) -> None:
              f"each variant's configuration the paper's with one part on; the variants of a law in one worker "
              f"pinned to core {args.core}, {args.reps} bursts each, taken in turn.",
              "The full loop build flies the paper's runs bit for bit as the law's plain build: "
-             + ", ".join(f"{law} {'yes' if ok else 'NO'}" for law, ok in same.items()) + "."]
+             + ", ".join(f"{law} {'yes' if ok else 'NO'}" for law, ok in same.items()) + ".",
+             _end_of_flight_cost(rows)]
     page.emit("variants", prov, notes, args.write)
+
+
+def _end_of_flight_cost(rows: list) -> str:
+    """What navigation and the range trigger cost per run against the same campaign without them (issue 35's target:
+    at most 10 %), per law, from the variants' fastest bursts."""
+    parts = []
+    for law in dict.fromkeys(r[1] for r in rows):
+        ms = {r[0]: r[3] for r in rows if r[1] == law}
+        base = ms[END_BASE]
+        parts.append(f"{law}: navigation x {ms[END_NAV] / base:.3f}, range trigger x {ms[END_RANGE] / base:.3f}, "
+                     f"both x {ms[END_BOTH] / base:.3f} ({met(ms[END_BOTH] / base, 1.10)} the target, at most 1.10)")
+    return ("The end of flight's cost (issue 35), against `mars-realistic.toml` flown with the velocity trigger and "
+            "navigation off: " + "; ".join(parts) + ".")
 
 
 # ------------------------------------------------------------------------- reference kernels -----

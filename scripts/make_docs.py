@@ -12,7 +12,7 @@ Usage:
     python scripts/make_docs.py --page paper          # one page (repeatable)
     python scripts/make_docs.py --runs 200            # fewer runs per campaign (a quick check)
 
-Pages: paper, all-laws (+ the figure), flight, realistic, sensitivity.  The campaigns fly
+Pages: paper, all-laws (+ the figure), flight, realistic, gauss-markov, sensitivity, end-of-flight.  The campaigns fly
 into runs/docs/ (git-ignored); a campaign already complete there with the same plan is
 reused, not flown again (``--fresh`` flies everything again).
 """
@@ -40,7 +40,7 @@ FIGURES = DOCS / "figures"
 WORK = ROOT / "runs" / "docs"
 SEED = 20190425  # the default campaign's seed (configs/paper.toml)
 TARGET_DOWNRANGE_KM = 723.32
-PAGES = ("paper", "all-laws", "flight", "realistic", "gauss-markov", "sensitivity")
+PAGES = ("paper", "all-laws", "flight", "realistic", "gauss-markov", "sensitivity", "end-of-flight")
 CAVEAT_DOWNRANGE = ("*Downrange* is the track length flown, s (ds/dt = v r0 cos(gamma)/r), against the target "
                     f"s = {TARGET_DOWNRANGE_KM} km; it is not the distance to a target point.")
 CAVEAT_FNPEG = ("`fnpeg`'s predictor is structurally the plant's model (the same longitudinal equations, exponential "
@@ -748,6 +748,66 @@ def page_sensitivity() -> None:
     write("sensitivity", text)
 
 
+def page_end_of_flight() -> None:
+    """The end of flight as missions fly it (issue 35): configs/mars-realistic.toml four ways, the moonshot figures."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import end_of_flight as eof  # scripts/, beside this file
+
+    laws = all_laws()
+    runs = OPTS.runs
+    flown, rows, why = [], [], {}
+    for i, case in enumerate(eof.CASES):
+        overlay = eof.CASES[case]
+        said = "; ".join(f"[{k}] {v}" for k, v in overlay.items()) or "as it is"
+        config = eof.case_config(case)
+        f = fly(f"end-of-flight-{i}", f"entryguide montecarlo --law all --config configs/mars-realistic.toml "
+                f"--runs {runs}, overlay: {said}", runs=runs, laws=laws, config=config)
+        flown.append(f)
+        rows += eof.case_rows(f.runs(), case, config.setup.targets.deploy)
+        why[case] = {law: eof.why_not_in_box(r, config.setup.targets.deploy) for law, r in f.runs().groupby("law")}
+    rows.sort(key=lambda r: (laws.index(r["law"]), list(eof.CASES).index(r["case"])))
+    text = header("end-of-flight", "The end of flight: velocity against range trigger, navigation on and off", flown,
+                  "`configs/mars-realistic.toml` (the range trigger in a 380-450 m/s window, V_f = 423 m/s, "
+                  "dead-reckoned navigation from MSL's 2.8 km / 2 m/s entry knowledge) flown four ways on the same "
+                  "draws: as it is, with navigation off, and with the velocity trigger (deploy at the known V_f) with "
+                  "navigation on and off. The miss is the true deploy point's distance to the target; the navigation "
+                  "error the horizontal distance between the navigated and the true position at deploy; the box "
+                  "(Mach 1.1-2.2, 250-850 Pa, at least 5 km) is judged with the flown atmosphere's own temperature "
+                  "([campaigns](../campaigns.md#end-of-flight)). The box share is over all runs.")
+    text += "\n" + eof.table(rows) + "\n\n## The moonshot (issue 35)\n\n" + eof.moonshot(rows) + "\n\n"
+    by = {(r["law"], r["case"]): r for r in rows}
+    met = [law for law in laws if by[(law, "range, navigation on")]["miss_p99_km"]
+           <= eof.NAV_MARGIN * by[(law, "range, navigation on")]["nav_horizontal_p99_km"]]
+    best = min(laws, key=lambda law: by[(law, "range, navigation on")]["miss_p99_km"])
+    on = by[(best, "range, navigation on")]
+    text += (f"The smallest deploy miss with the range trigger and navigation on is `{best}`'s: p99 "
+             f"{fmt(on['miss_p99_km'], 3)} km against a horizontal navigation error p99 of "
+             f"{fmt(on['nav_horizontal_p99_km'], 3)} km at deploy. (a) is met by "
+             + (", ".join(f"`{law}`" for law in met) if met else "no law")
+             + ": with them the trigger deploys where the vehicle believes the target is, and what is left is what "
+             "it cannot know. (b) is met by construction wherever the range fires inside the window: the trigger "
+             "reads the true state, and the crossing is located inside the step. ")
+    text += ("(c) is met by no law here. Outside the box, per law with the range trigger and navigation on: "
+             + "; ".join(f"`{law}` {why['range, navigation on'][law]}" for law in laws
+                         if why["range, navigation on"][law]) + ". ")
+    setup = eof.case_config("range, navigation on").setup
+    pl, box = setup.planet, setup.targets.deploy
+    kelvin = pl.mu_m3s2 / (pl.radius_km * 1e3) ** 2 * pl.scale_height_m / pl.gas_constant_jkgk
+    v_mach_max = box.mach_max * math.sqrt(pl.specific_heat_ratio * pl.gas_constant_jkgk * kelvin)
+    text += (f"The paper's exponential atmosphere is isothermal at g0 hs / R = {kelvin:.1f} K, where Mach "
+             f"{box.mach_max:g} is {v_mach_max:.0f} m/s; at the {setup.targets.speed_final_ms:g} m/s this "
+             f"configuration aims for, the reference is designed to {setup.targets.altitude_final_km:g} km (the "
+             "highest it reaches there leaves the laws little lift to steer; configs/mars-realistic.toml says "
+             "why), and the deploy altitude's scatter is the laws' own (the p01 column). A higher deploy needs a faster "
+             "one, whose Mach in this cold atmosphere the box soon refuses; neither this configuration nor another "
+             "was tuned on these figures, and the paper's vehicle (L/D 0.18) here keeps no law's runs inside the box "
+             "at the 3-sigma share. The drag-tracking laws "
+             "fall short of the target and reach the window's low edge first (`window_low`): they track a drag "
+             "profile, not the range, and in this loop they are tens of km short already at a fixed V_f "
+             "([realistic](realistic.md)).\n")
+    write("end-of-flight", text)
+
+
 def main(argv=None) -> int:
     global OPTS
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -762,7 +822,7 @@ def main(argv=None) -> int:
     for page in OPTS.page or PAGES:
         t = time.perf_counter()
         {"paper": page_paper, "all-laws": page_all_laws, "flight": page_flight, "realistic": page_realistic, "gauss-markov": page_gauss_markov,
-         "sensitivity": page_sensitivity}[page]()
+         "sensitivity": page_sensitivity, "end-of-flight": page_end_of_flight}[page]()
         print(f"[make_docs] {page}: {time.perf_counter() - t:.0f} s", flush=True)
     print(f"[make_docs] total {time.perf_counter() - t0:.0f} s wall, this process {time.process_time() - c0:.0f} s CPU "
           "(workers not counted)", flush=True)

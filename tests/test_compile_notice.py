@@ -12,9 +12,9 @@ def _run(tmp_path, cache):
     return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
 
 
-def test_a_cold_compile_is_announced_once_and_a_cached_one_is_silent(tmp_path):
-    # a module named like the package's: its kernels compile with entryguide's policy and its keyed cache
-    (tmp_path / "entryguide_probe.py").write_text(textwrap.dedent("""
+def _write_probe(folder):
+    """A module named like the package's: its kernels compile with entryguide's policy and its keyed cache."""
+    (folder / "entryguide_probe.py").write_text(textwrap.dedent("""
         from entryguide._jit import njit
 
         @njit
@@ -25,6 +25,10 @@ def test_a_cold_compile_is_announced_once_and_a_cached_one_is_silent(tmp_path):
         def thrice(x):
             return 3.0 * x
         """))
+
+
+def test_a_cold_compile_is_announced_once_and_a_cached_one_is_silent(tmp_path):
+    _write_probe(tmp_path)
     cache = tmp_path / "cache"
     cold = _run(tmp_path, cache)
     assert cold.returncode == 0, cold.stderr
@@ -41,17 +45,7 @@ def test_the_notice_says_what_the_last_cold_compile_took_here(tmp_path):
     import json
     import shutil
 
-    (tmp_path / "entryguide_probe.py").write_text(textwrap.dedent("""
-        from entryguide._jit import njit
-
-        @njit
-        def twice(x):
-            return 2.0 * x
-
-        @njit
-        def thrice(x):
-            return 3.0 * x
-        """))
+    _write_probe(tmp_path)
     cache = tmp_path / "cache"
     first = _run(tmp_path, cache)
     assert "never measured on this machine yet" in first.stderr, first.stderr  # nothing recorded before

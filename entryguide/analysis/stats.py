@@ -472,8 +472,16 @@ def _status_and_bound_lines(summary: pd.DataFrame, laws: list[str]) -> list[str]
     if "abs_crossrange_km" in set(summary["quantity"]):
         for law in laws:
             xr, rev = _row(summary, law, "abs_crossrange_km"), _row(summary, law, "reversals")
-            lines.append(f"{law}: |crossrange| at V_f median {fmt(xr['median'])}, p99 {fmt(xr['p99'])} km; "
+            lines.append(f"{law}: |crossrange| at the end median {fmt(xr['median'])}, p99 {fmt(xr['p99'])} km; "
                          f"bank reversals median {rev['median']:.0f}, max {rev['max']:.0f}")
+    if "miss_distance_km" in set(summary["quantity"]):
+        for law in laws:
+            miss, along = _row(summary, law, "miss_distance_km"), _row(summary, law, "along_track_miss_km")
+            box = _row(summary, law, "mach_final") if "mach_final" in set(summary["quantity"]) else None
+            lines.append(f"{law}: deploy point to the target p99 {fmt(miss['p99'])} km, 99 % ellipse "
+                         f"{fmt(along['ellipse_semi_major_km'])} x {fmt(along['ellipse_semi_minor_km'])} km"
+                         + (f"; inside the deploy box {box['in_deploy_box_share'] * 100:.1f} %" if box is not None
+                            else ""))
     return lines
 
 

@@ -87,6 +87,21 @@ def outside_counts(data: list[np.ndarray], laws: list[str], lim) -> str:
     return ", ".join(f"{_label(law)} {n}" for law, n in counts if n)
 
 
+def titled(fig, caption: str) -> None:
+    """Give ``fig`` a title when it has none: its caption's first clause (up to a parenthesis or semicolon)."""
+    if fig._suptitle is not None and fig._suptitle.get_text():
+        return
+    title = caption.split(" (")[0].split("; ")[0]
+    fig.suptitle(title if len(title) <= 110 else title[:107].rsplit(" ", 1)[0] + " ...", fontsize=10)
+
+
+def outside_note(ax, n: int) -> None:
+    """Say on the axes how many of its points lie outside them."""
+    if n:
+        ax.text(0.99, 0.01, f"{n} outside the axes", transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                color="dimgray")
+
+
 def legend(ax, **kw) -> None:
     """A legend that covers no data: in the emptiest corner when short, beside the axes when long."""
     handles, _ = ax.get_legend_handles_labels()
@@ -196,16 +211,24 @@ def parallel_figures(jobs: int = 2):
     writer.close()
 
 
+def figure_saver(folder: Path):
+    """(save, figs): ``save(fig, name, caption)`` titles ``fig`` (:func:`titled`), writes it as folder/name and
+    appends (name, caption) to the list ``figs``."""
+    figs = []
+
+    def save(fig, name, caption):
+        titled(fig, caption)
+        save_figure(fig, folder, name)
+        figs.append((name, caption))
+
+    return save, figs
+
+
 def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | None, runs: pd.DataFrame,
                  laws: list[str]) -> list[tuple[str, str]]:
     """Draw the figures into ``folder``; (file name, caption) of each (``nominal`` None: no nominal figures)."""
     plt = setup_matplotlib()
-    figs = []
-
-    def save(fig, name, caption):
-        save_figure(fig, folder, name)
-        figs.append((name, caption))
-
+    save, figs = figure_saver(folder)
     flown = [REFERENCE] + laws
     if nominal is None:  # no nominal flights (a montecarlo folder): the campaign's figures only
         _campaign_figures(plt, save, runs, laws, setup)
@@ -283,19 +306,28 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
     cut = f" (runs 0-{MAX_SCATTER_RUNS - 1} of {n_runs} shown)" if n_runs > MAX_SCATTER_RUNS else ""
     ncol = min(len(laws), 4)
     nrow = -(-len(laws) // ncol)
-    # each panel its own axes: a law with a wide spread (open loop) squashes no other
+    # shared axes, so that laws compare by eye: the union of the laws' 0.5-99.5 percentile ranges, a law far wider
+    # than the others left out of it (robust_range); what falls outside is counted on its panel
     fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 3.8 * nrow), squeeze=False)
     for ax in axes.flat[len(laws):]:
         ax.set_visible(False)
+    xlim = robust_range([ok[ok["law"] == law]["downrange_error_km"].to_numpy() for law in laws])
+    ylim = robust_range([ok[ok["law"] == law]["altitude_error_km"].to_numpy() for law in laws])
     for i, law in enumerate(laws):
         sub = scatter[scatter["law"] == law]
         ax = axes.flat[i]
         ax.scatter(sub["downrange_error_km"], sub["altitude_error_km"], s=5, alpha=0.6, color=_color(law, laws))
+        if xlim is not None and ylim is not None:
+            ax.set_xlim(xlim)
+            ax.set_ylim(ylim)
+            x, y = sub["downrange_error_km"], sub["altitude_error_km"]
+            outside_note(ax, int(((x < xlim[0]) | (x > xlim[1]) | (y < ylim[0]) | (y > ylim[1])).sum()))
         ax.set_title(f"{_label(law)} ({len(sub)} runs)")
         ax.set_xlabel("downrange error (km)")
         ax.set_ylabel("altitude error (km)")
     save(fig, "fig6_mc_scatter.png", "Monte Carlo: downrange against altitude error per law (the paper's Figs. 6-7)"
-         + ("; each panel has its own axes" if len(laws) > 1 else "") + cut)
+         + ("; the panels share their axes (the laws' 0.5-99.5 percentile ranges), the points outside counted on each"
+            if len(laws) > 1 else "") + cut)
 
     fig, axes = plt.subplots(1, 2, figsize=(10 if len(laws) <= MAX_LEGEND_INSIDE else 12, 3.6))
     left_out = []
@@ -319,19 +351,23 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
 
     # one row per (quantity, law), so that no law hides another (the campaign's first three laws)
     shown = laws[:MAX_FACTOR_ROWS]
-    fig, axes = plt.subplots(2 * len(shown), 4, figsize=(13, 2.6 * 2 * len(shown)), sharey="row", squeeze=False)
+    fig, axes = plt.subplots(2 * len(shown), 4, figsize=(13, 2.6 * 2 * len(shown)), sharex="col", squeeze=False)
+    qlim = {q: robust_range([ok[ok["law"] == law][q].to_numpy() for law in shown]) for q in QUANTITIES}
     for c, name in enumerate(FACTOR_NAMES):
         for r, q in enumerate(QUANTITIES):
             for i, law in enumerate(shown):
                 ax = axes[r * len(shown) + i, c]
                 sub = scatter[scatter["law"] == law]
                 ax.scatter(sub[f"{name}_factor"], sub[q], s=3, alpha=0.5, color=_color(law, laws))
+                if qlim[q] is not None:  # one error's rows share its range over the laws
+                    ax.set_ylim(qlim[q])
+                    outside_note(ax, int(((sub[q] < qlim[q][0]) | (sub[q] > qlim[q][1])).sum()))
                 if r == len(QUANTITIES) - 1 and i == len(shown) - 1:
                     ax.set_xlabel(f"{name} factor (-)")
                 if c == 0:
                     ax.set_ylabel(f"{QUANTITIES[q]}\n{_label(law)}")
     save(fig, "fig8_mc_error_vs_factors.png", "Monte Carlo: terminal errors against each dispersion factor "
-         "(one row per law and error" + ("" if len(shown) == len(laws) else f"; {', '.join(shown)} of the "
+         "(one row per law and error, the rows of one error on one shared range, the points outside counted on each" + ("" if len(shown) == len(laws) else f"; {', '.join(shown)} of the "
                                           f"{len(laws)} laws") + ")" + cut)
     if has_bounds(runs):
         fig, axes = plt.subplots(1, 2, figsize=(11 if len(laws) <= MAX_LEGEND_INSIDE else 13, 4.2))
@@ -379,15 +415,20 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
                                    ls="--", color="black", label="deploy box"))
         for law in laws:
             sub = scatter[scatter["law"] == law]
-            ax.scatter(sub["mach_final"], sub["dynamic_pressure_final_pa"], s=5, alpha=0.5, color=_color(law, laws),
-                       label=_label(law))
-        legend(ax, markerscale=3)
+            high = sub["h_final_km"] >= box.altitude_min_km
+            ax.scatter(sub["mach_final"][high], sub["dynamic_pressure_final_pa"][high], s=5, alpha=0.5,
+                       color=_color(law, laws), label=_label(law))
+            ax.scatter(sub["mach_final"][~high], sub["dynamic_pressure_final_pa"][~high], s=14, marker="x",
+                       color=_color(law, laws))
+        ax.scatter([], [], s=14, marker="x", color="gray", label=f"below {box.altitude_min_km:g} km: outside")
+        legend(ax, markerscale=2)
         end = "V_f" if setup.targets.deploy.trigger == "velocity" else "deploy"
         ax.set_xlabel(f"Mach at {end} (-)")
         ax.set_ylabel(f"dynamic pressure at {end} (Pa)")
         save(fig, "fig11_deploy_box.png", f"The state at {end} of every run with status ok in Mach (the flown "
-             "atmosphere's own temperature) and dynamic pressure, and the deploy box (dashed; its altitude floor is "
-             "not drawn)" + cut)
+             f"atmosphere's own temperature) and dynamic pressure, and the deploy box (dashed; a run deploying below "
+             f"its altitude floor, {box.altitude_min_km:g} km, is drawn as a cross: outside the box wherever it lies "
+             "in Mach and pressure)" + cut)
     if "along_track_miss_km" in runs.columns:
         deploy_ellipse_figure(plt, save, ok, laws, setup.targets.deploy.trigger, "fig13_deploy_ellipses.png", cut,
                               scatter)
@@ -397,12 +438,7 @@ def other_trigger_figure(folder: Path, flown: pd.DataFrame, laws: list[str], tri
     """The deploy ellipses of the laws flown with the other parachute trigger (variants/other_trigger.parquet, a
     ``variant`` column naming the law); (file name, caption) of the figure."""
     plt = setup_matplotlib()
-    figs = []
-
-    def save(fig, name, caption):
-        save_figure(fig, folder, name)
-        figs.append((name, caption))
-
+    save, figs = figure_saver(folder)
     rows = flown.assign(law=flown["variant"])
     ok = rows[rows["status"] == "ok"]
     deploy_ellipse_figure(plt, save, ok, [law for law in laws if (rows["law"] == law).any()], trigger,
@@ -435,7 +471,7 @@ def deploy_ellipse_figure(plt, save, ok: pd.DataFrame, laws: list[str], trigger:
             ax.plot(x, y, "k-", lw=1.2, label=f"99 %: {a:.2f} x {b:.2f} km")
         ax.plot([0.0], [0.0], marker="+", color="red", ms=12, mew=2, ls="none", label="target")
         ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"{_label(law)}, {trigger} trigger ({len(mine)} runs)")
+        ax.set_title(f"{_label(law)}\n{trigger} trigger, {len(mine)} runs", fontsize=9)
         ax.set_xlabel("along-track from the target (km)")
         ax.set_ylabel("crossrange (km)")
         legend(ax)

@@ -332,6 +332,11 @@ def tuning_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> li
     return b
 
 
+def not_flown_block(folder: Path, what: str) -> Block:
+    """The paragraph saying ``what`` (a report's extra flights) was not flown for ``folder``, and what flies it."""
+    return Block("p", f"{what} were not flown for this folder; `entryguide report {folder} --fly-nominal` flies them.")
+
+
 def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
     """What the flight-like loop costs each law: its figures beside those of the ideal loop on the same draws."""
     setup = plan.config.setup
@@ -340,9 +345,7 @@ def realism_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> l
     b = [Block("h2", "What realism costs")]
     stored = load_variants(folder, IDEAL_LOOP)
     if stored is None:
-        b.append(Block("p", f"The ideal-loop flights were not flown for this folder; `entryguide report {folder} "
-                            "--fly-nominal` flies them."))
-        return b
+        return b + [not_flown_block(folder, "The ideal-loop flights")]
     flown, _, _, fingerprint = stored
     loop = (f"guidance cycle {setup.guidance.cycle_s:g} s, actuator `{setup.actuator.model}`"
             + (f" ({setup.actuator.rate_max_degs:g} deg/s, {setup.actuator.accel_max_degs2:g} deg/s^2)"
@@ -399,9 +402,7 @@ def trigger_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str], figs
     b = [Block("h2", "Velocity against range trigger")]
     stored = load_variants(folder, OTHER_TRIGGER)
     if stored is None:
-        b.append(Block("p", f"The other trigger's flights were not flown for this folder; `entryguide report {folder} "
-                            "--fly-nominal` flies them."))
-        return b
+        return b + [not_flown_block(folder, "The other trigger's flights")]
     flown = stored[0]
     mine, other = setup.targets.deploy.trigger, other_trigger(setup)
     runs = same_runs(runs, flown)
@@ -433,8 +434,7 @@ def realism_tuned_blocks(folder: Path, plan, runs: pd.DataFrame, ideal: pd.DataF
         return []
     here, there = load_tuning(folder, TUNING), load_tuning(folder, TUNING_IDEAL_LOOP)
     if here is None or there is None:
-        return [Block("p", "The tuned gains of each loop were not flown for this folder; `entryguide report "
-                           f"{folder} --fly-nominal` flies them.")]
+        return [not_flown_block(folder, "The tuned gains of each loop")]
     b = [Block("p", "At default and at tuned gains: each law tuned for each loop on its own (the same equal tuning, on "
                     f"the same {here[0].runs} tuning draws, once in this loop and once in the ideal loop), then flown in "
                     "that loop on the same draws as above; the mean and 95th percentile of |downrange error| over runs "

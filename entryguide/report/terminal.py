@@ -247,7 +247,7 @@ def campaign_report(campaign) -> str:
     folder = campaign.folder
     return (
         terminal_text(campaign.summary)
-        + f"\n{m['runs']} runs x {len(m['laws'])} laws, seed {m['root_seed']}, {workers}; this call flew "
+        + f"\n{m['runs']} runs x {len(m['laws'])} law{'s' if len(m['laws']) != 1 else ''}, seed {m['root_seed']}, {workers}; this call flew "
         f"{this_call}\n"
         + f"results: {folder / 'runs.parquet'}, {folder / 'summary.csv'}, "
         f"{folder / 'summary.md'}, {folder / 'manifest.json'}"

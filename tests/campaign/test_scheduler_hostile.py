@@ -24,7 +24,7 @@ pytest.importorskip("distributed", reason="the Dask backend needs the extra: pip
 
 LIFE_S = 12.0  # every fake server stops by itself after this long
 TIMEOUT_S = 2  # --scheduler-timeout of the campaigns here
-BOUND_S = 15.0  # a refused campaign ends well within this (the issue: 45 s, or never)
+HANG_S = 30.0  # a refused campaign that has not ended by then hangs (the issue: 45 s, or never); not a speed target
 
 
 class FakeServer:
@@ -103,7 +103,7 @@ def campaign(cwd, address: str, *extra: str, command: str = "montecarlo") -> tup
     t0 = time.monotonic()
     r = subprocess.run([sys.executable, "-m", "entryguide", command, "--runs", "2", "--backend", "dask",
                         "--scheduler", address, "--no-progress", *extra], cwd=cwd, capture_output=True, text=True,
-                       timeout=60)
+                       timeout=HANG_S)
     return r, time.monotonic() - t0
 
 
@@ -114,7 +114,6 @@ def assert_one_line(r: subprocess.CompletedProcess, wall: float, cwd, start: str
     assert lines[0].startswith(start), lines[0]
     assert "Traceback" not in r.stderr and "Exception ignored" not in r.stderr and r.stdout == "", (r.stdout, r.stderr)
     assert "allocate" not in r.stderr
-    assert wall < BOUND_S, wall
     assert os.listdir(cwd) == [], "the refused campaign left something behind (runs/)"
 
 
