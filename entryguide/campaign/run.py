@@ -46,7 +46,7 @@ from entryguide.campaign.store import (
 )
 from entryguide.config.model import Setup, bounds_flown
 from entryguide.config.parse import as_config
-from entryguide.errors import CampaignInterrupted, ConfigError
+from entryguide.errors import CampaignError, CampaignInterrupted, ConfigError
 from entryguide.flight import aside
 from entryguide.flight import bounds as bd
 from entryguide.flight.dispersions import DispersionModel, RunInputs
@@ -282,6 +282,7 @@ def start(out, *, config=None, runs=None, laws=None, seed=None, save_trajectorie
           ) -> CampaignResult:
     """A campaign as a command starts it: the options checked (against the stored plan on a resume), the plan
     made (grown, or on a source campaign's draws), the scheduler asked, then :func:`run_campaign`."""
+    stated = config is not None or runs is not None or seed is not None or laws is not None or source is not None
     laws = registry.campaign_laws(laws)
     if resume and out is None:
         raise ConfigError("‹resume›", "needs ‹out› DIR, the folder of the campaign to complete")
@@ -292,8 +293,13 @@ def start(out, *, config=None, runs=None, laws=None, seed=None, save_trajectorie
         cfg = as_config(config, check_runs=runs is None)  # runs replaces the file's count before the design is checked
         plan = plan_with(cfg, runs, seed, laws, save_trajectories)
     folder = Path(out) if out is not None else default_folder(folder_prefix)
-    if resume and _never_started(folder):  # a campaign killed in its start-up left the folder empty: start it
-        say(f"‹resume›: no campaign had started in {folder} (it holds nothing); starting it")
+    if resume and _never_started(folder):  # a campaign killed in its start-up left the folder empty
+        if not stated:  # nothing says what it was: the defaults would silently fly another campaign
+            started = _started_by(folder)
+            raise CampaignError(f"‹resume›: {folder} holds no campaign: it was stopped before its plan was saved"
+                                + (f" (started by: {started}); run that command again" if started else
+                                   "; run the command that started it again, without ‹resume›"))
+        say(f"‹resume›: no campaign had started in {folder} (it holds nothing); starting it as this command says")
         resume = False
     if resume:
         stored = read_plan(folder, "‹resume›")[0]
@@ -309,6 +315,16 @@ def start(out, *, config=None, runs=None, laws=None, seed=None, save_trajectorie
         return run_campaign(plan, folder, choice.workers, resume, progress, command,
                             on_start=lambda f: (on_folder(f), say(f"campaign folder: {f}")), backend=choice,
                             scheduler=choice.scheduler, source=source, kind=kind)
+
+
+def _started_by(folder: Path) -> str:
+    """The command recorded in ``folder``'s lock file by the process that made it ("" when none is readable)."""
+    try:
+        text = (folder / LOCK_FILE).read_text("utf-8", "replace").strip()
+    except OSError:
+        return ""
+    command = text.split(": ", 1)[1] if text.startswith("pid ") and ": " in text else ""
+    return "" if "--resume" in command.split() else command
 
 
 def _never_started(folder: Path) -> bool:
