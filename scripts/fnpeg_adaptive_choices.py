@@ -98,7 +98,9 @@ def sentences(s: dict) -> list[str]:
         f"default {DEFAULT['correlation_km']:g} km.",
         f"`bank_final_deg` 65 gives a mean miss of {b65['mean']:+.3f} km instead of {d['mean']:+.3f} km and "
         f"median {b65['median']:.3f} km; it reaches V_f at {b65['h_final']:.2f} km instead of {d['h_final']:.2f} km, "
-        f"in the deploy box on {b65['box']:.0%} of the draws instead of {d['box']:.0%}.",
+        + (f"in the deploy box on {b65['box']:.0%} of the draws instead of {d['box']:.0%}."
+           if b65['box'] or d['box'] else "outside the deploy box on every draw either way (at V_f the flown "
+           "atmosphere's own temperature makes it Mach 2.38, above the box's 2.2: docs/campaigns.md#end-of-flight)."),
         f"Without the density shape this law flies {fig('no shape')} against FNPEG's {fig('no shape, fnpeg')}: "
         + (f"{verdict(s['no shape'], s['no shape, fnpeg'])}; it assumes a shape that is not there."
            if verdict(s["no shape"], s["no shape, fnpeg"]) != "better" else "it loses nothing there."),
