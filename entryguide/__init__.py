@@ -14,6 +14,8 @@ Errors are :class:`Error` (:class:`ConfigError`, :class:`CampaignError`,
 :class:`OutputError`).  Importing the package imports neither numba nor Dask: they
 load when a function needs them.
 """
+import importlib
+
 from entryguide.errors import CampaignError, CampaignInterrupted, ConfigError, Error, OutputError
 from entryguide.provenance import __version__  # written at build time from the git revision (setuptools-scm)
 
@@ -28,8 +30,6 @@ __all__ = ["__version__", *_API, *_CLASSES, "Error", "ConfigError", "CampaignErr
 
 
 def __getattr__(name):  # lazy: importing the package imports no numba, pandas or Dask
-    import importlib
-
     if name in _API:
         return getattr(importlib.import_module("entryguide.api"), name)
     if name in _CLASSES:

@@ -53,15 +53,19 @@ import ast
 import atexit
 import functools
 import hashlib
+import json
 import os
 import shutil
 import sys
 import time
 import warnings
+from datetime import datetime, timezone
 from pathlib import Path
 
+import llvmlite
 import numba
 import numba.core.event
+import numpy as np
 from numba.core import caching
 from numba.core.dispatcher import Dispatcher
 from numba.core.errors import NumbaExperimentalFeatureWarning
@@ -151,10 +155,7 @@ def tree_digest(package_dir: Path, files: list[Path]) -> str:
 @functools.lru_cache(maxsize=None)
 def cache_key(package_dir: Path = PACKAGE_DIR) -> str:
     """``py<X.Y>-numba<version>-<16 hex>``: the kernel sources and tool versions the cache holds."""
-    import llvmlite
-    import numpy
-
-    versions = f"{sys.version}|numba {numba.__version__}|llvmlite {llvmlite.__version__}|numpy {numpy.__version__}"
+    versions = f"{sys.version}|numba {numba.__version__}|llvmlite {llvmlite.__version__}|numpy {np.__version__}"
     digest = hashlib.sha256((tree_digest(package_dir, kernel_sources(package_dir)) + versions).encode()).hexdigest()
     return f"py{sys.version_info[0]}.{sys.version_info[1]}-numba{numba.__version__}-{digest[:16]}"
 
@@ -366,8 +367,6 @@ COMPILE_NOTICE_NO_CACHE = "entryguide: compiling the kernels ({took}; no writabl
 
 def last_cold_compile() -> dict | None:
     """The last measured cold compile on this machine ({"seconds", "utc"}), or None."""
-    import json
-
     try:
         record = json.loads((cache_root() / COMPILE_LOG).read_text())
         return record if isinstance(record, dict) and float(record["seconds"]) > 0.0 else None
@@ -417,9 +416,6 @@ class _CompileNotice(numba.core.event.Listener):
 
     def _record(self):
         """At exit: what this process's compiles took, first start to last end (the next notice says it)."""
-        import json
-        from datetime import datetime, timezone
-
         if self.started is None or self.ended is None or self.ended <= self.started:
             return
         try:
@@ -455,8 +451,6 @@ warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 def _quiet_wraparound(f):
     """``f`` run as plain Python with numpy's overflow warnings off: its uint64 arithmetic wraps around on
     purpose (a hash), as the compiled code's does silently; the results are the same."""
-    import numpy as np
-
     @functools.wraps(f)
     def plain(*args):
         with np.errstate(over="ignore"):

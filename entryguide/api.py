@@ -118,7 +118,7 @@ def open_campaign(folder: PathLike) -> "Campaign":
     >>> again.refly(3).terminal["downrange_km"] == again.stored_run(3)["downrange_km"]
     True
     """
-    from entryguide.campaign.handle import Campaign
+    from entryguide.campaign.handle import Campaign  # lazy: pandas, pyarrow (0.3 s): module docstring
 
     return Campaign(folder)
 
@@ -158,8 +158,8 @@ def run_campaign(out: PathLike | None = None, *, config: "PathLike | Config | No
     >>> campaign.summary.set_index(["law", "quantity"]).loc[("nussbaum", "downrange_error_km"), ["mean", "std"]].round(3).tolist()
     [-7.295, 17.611]
     """
-    from entryguide.campaign.handle import Campaign  # pandas and pyarrow: not for a single flight (start-up)
-    from entryguide.campaign.run import start
+    from entryguide.campaign.handle import Campaign  # lazy: pandas, pyarrow (0.3 s): module docstring
+    from entryguide.campaign.run import start  # lazy: pandas, pyarrow (0.3 s): module docstring
 
     choice = check_backend(backend, workers, scheduler, scheduler_timeout)  # before anything is read or written
     result = start(out, config=config, runs=runs, laws=laws, seed=seed, save_trajectories=save_trajectories,
@@ -190,8 +190,8 @@ def compare_laws(out: PathLike | None = None, *, config: "PathLike | Config | No
     >>> (campaign.folder / "report.html").exists(), (campaign.folder / "nominal" / "hgogl.parquet").exists()
     (True, True)
     """
-    from entryguide.compare import compare_laws as compare  # pandas, pyarrow, matplotlib (start-up)
-    from entryguide.studies import STUDIES
+    from entryguide.compare import compare_laws as compare  # lazy: pandas, pyarrow (0.3 s): module docstring
+    from entryguide.studies import STUDIES  # lazy: the studies load the report and pandas: module docstring
 
     choice = check_backend(backend, workers, scheduler, scheduler_timeout)
     return compare(out, config=config, runs=runs, laws=laws, seed=seed, resume=resume, choice=choice,
@@ -218,8 +218,8 @@ def build_report(folder: PathLike, *, fly_nominal: bool = False, out: PathLike |
     >>> sorted(p.name for p in out.glob("fig[1-2]_*.png"))
     ['fig1_tanh_sat.png', 'fig2_drag_velocity.png']
     """
-    from entryguide.compare import report_folder
-    from entryguide.studies import STUDIES
+    from entryguide.compare import report_folder  # lazy: pandas, pyarrow (0.3 s): module docstring
+    from entryguide.studies import STUDIES  # lazy: the studies load the report and pandas: module docstring
 
     return report_folder(folder, studies=STUDIES, fly_nominal=fly_nominal, out=out, say=log or _IGNORE,
                          command=_command or python_command("build_report", folder=folder, fly_nominal=fly_nominal))
@@ -244,6 +244,6 @@ def analyse_sensitivity(folder: PathLike, *, out: PathLike | None = None) -> "pd
     >>> table["method"].iloc[0], table["input"].unique().tolist()
     ('Sobol', ['mass', 'density', 'cl', 'cd'])
     """
-    from entryguide.compare import sensitivity_of
+    from entryguide.compare import sensitivity_of  # lazy: pandas, pyarrow (0.3 s): module docstring
 
     return sensitivity_of(folder, out)

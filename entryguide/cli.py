@@ -10,11 +10,16 @@ from __future__ import annotations
 import json
 import shlex
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 from typing import List, Optional
 
 import typer
 from typer.core import TyperGroup
+
+import entryguide
+from entryguide import __version__
+from entryguide.errors import CampaignError, CampaignInterrupted, ConfigError, Error, option_names
 
 ClickException = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
@@ -77,10 +82,6 @@ FLAGS = {"law": "--law", "laws": "--law", "config": "--config", "bank_deg": "--b
 def _guard(debug: bool):
     """Context: expected errors (entryguide.Error) become 'error: ...' on stderr and exit code 2; a stop of a campaign
     (Ctrl-C, SIGTERM, SIGHUP) one line on stderr saying what was kept and how to go on, and the stop's exit code."""
-    from contextlib import contextmanager
-
-    from entryguide.errors import CampaignInterrupted, Error, option_names
-
     @contextmanager
     def guard():
         with option_names(FLAGS):  # the API's errors name this command line's options (rendered in this block)
@@ -102,8 +103,6 @@ def _guard(debug: bool):
 
 def _print_version(value: bool) -> None:
     if value:
-        from entryguide import __version__
-
         typer.echo(f"entryguide {__version__}")
         raise typer.Exit()
 
@@ -185,8 +184,7 @@ def single(
 ):
     """Fly one entry and print its terminal report."""
     with _guard(debug):
-        import entryguide
-        from entryguide.errors import CampaignError, ConfigError
+        # lazy: report.terminal costs --help 1 ms (9 ms with no cached bytecode) and --help needs none of it
         from entryguide.report import terminal as display
 
         display.check_out_folder(out)
@@ -210,7 +208,7 @@ def single(
                                     density_factor=density_factor, cl_factor=cl_factor, cd_factor=cd_factor,
                                     bank_deg=bank_deg, trajectory=out is not None)
             stored = None
-        from entryguide.config.parse import load_config
+        from entryguide.config.parse import load_config  # lazy: numba (config.model's registry), 0.5 s on --help
 
         # a re-flown run flies everything its campaign dispersed; a single flight flies none of it
         skipped = [] if from_dir is not None else display.not_flown(load_config(config))
@@ -253,7 +251,7 @@ def montecarlo(
     keeps its first draws); `--from DIR --law apollo` flies another law on its draws.
     """
     with _guard(debug):
-        import entryguide
+        # lazy: report.terminal costs --help 1 ms (9 ms with no cached bytecode) and --help needs none of it
         from entryguide.report import terminal as display
 
         campaign = entryguide.run_campaign(out=out, config=config, runs=runs, laws=law or None, seed=seed,
@@ -287,8 +285,6 @@ def compare_laws(
     comparison goes on with --resume --out DIR.
     """
     with _guard(debug):
-        import entryguide
-
         campaign = entryguide.compare_laws(out=out, config=config, runs=runs, laws=law or None, seed=seed,
                                            resume=resume, backend=backend, workers=workers, scheduler=scheduler,
                                            scheduler_timeout=scheduler_timeout, progress=progress, log=typer.echo,
@@ -311,8 +307,6 @@ def report(
     No run is flown; with --fly-nominal, only what compare-laws adds to a campaign, on its workers.
     """
     with _guard(debug):
-        import entryguide
-
         written = entryguide.build_report(folder, fly_nominal=fly_nominal, out=out,
                                           log=lambda m: typer.echo(m, err=True), _command=_command_line())
         typer.echo(f"report: {written} and {written.with_suffix('.html')}")
@@ -330,7 +324,7 @@ def reference(
     The profile is designed from the configuration and written as parquet.
     """
     with _guard(debug):
-        import entryguide
+        # lazy: report.terminal costs --help 1 ms (9 ms with no cached bytecode) and --help needs none of it
         from entryguide.report import terminal as display
 
         display.check_out_file(out)
@@ -356,8 +350,7 @@ def sensitivity(
     correlation ratios. Writes sensitivity.csv and sensitivity.md (into --out).
     """
     with _guard(debug):
-        import entryguide
-        from entryguide.analysis.sensitivity import markdown
+        from entryguide.analysis.sensitivity import markdown  # lazy: pandas (0.3 s), not for --help or single
 
         typer.echo(markdown(entryguide.analyse_sensitivity(folder, out=out)))
 
@@ -366,7 +359,7 @@ def sensitivity(
 def laws_command(debug: bool = DebugOpt):
     """List the guidance laws, their labels and sources."""
     with _guard(debug):
-        import entryguide
+        # lazy: report.terminal costs --help 1 ms (9 ms with no cached bytecode) and --help needs none of it
         from entryguide.report import terminal as display
 
         typer.echo(display.laws_table(entryguide.list_laws()))

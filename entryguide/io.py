@@ -9,6 +9,7 @@ import errno
 import json
 import math
 import os
+import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -218,8 +219,6 @@ def write_json(obj, path: str | Path) -> Path:
 
 def copy_file(source: str | Path, path: str | Path) -> Path:
     """Copy ``source`` to ``path`` atomically (the copy appears whole or not at all)."""
-    import shutil
-
     return _atomic(Path(path), lambda tmp: shutil.copyfile(source, tmp))
 
 

@@ -49,7 +49,7 @@ def git_revision() -> str | None:
 @lru_cache(maxsize=1)
 def source_sha256() -> str:
     """First 16 hex digits of a SHA-256 over every ``*.py`` file of the package (not _version.py)."""
-    from entryguide._jit import tree_digest
+    from entryguide._jit import tree_digest  # lazy: numba (0.5 s): `import entryguide` (and --help) loads this module
 
     files = sorted(p for p in PACKAGE_DIR.rglob("*.py") if p.name != "_version.py")
     return tree_digest(PACKAGE_DIR, files)[:16]
@@ -57,7 +57,7 @@ def source_sha256() -> str:
 
 def provenance() -> dict:
     """Version, git revision, source hash and kernel cache key of the running code."""
-    from entryguide._jit import cache_key
+    from entryguide._jit import cache_key  # lazy: numba (0.5 s): `import entryguide` (and --help) loads this module
 
     return {"entryguide_version": __version__, "git_revision": git_revision(), "source_sha256": source_sha256(),
             "kernel_cache_key": cache_key()}

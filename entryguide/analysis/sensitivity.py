@@ -40,7 +40,7 @@ def _input_columns(config) -> list[tuple[str, str | None]]:
 
 
 def _sobol(problem, y: np.ndarray, seed: int) -> dict:
-    from SALib.analyze import sobol
+    from SALib.analyze import sobol  # lazy: SALib loads scipy.stats (0.5 s); only a Saltelli design needs it
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -9,6 +9,7 @@ import pandas as pd
 
 from entryguide.core.layout import STATUS_NAMES
 from entryguide.flight.deploy import ELLIPSE_KEYS, deploy_ellipse
+from entryguide.plugin import registry
 
 ELLIPSE_LEVEL = 0.99  #: the deploy ellipse's probability (MSL's and Mars 2020's landing ellipses are 99 %)
 
@@ -415,8 +416,6 @@ def summary_markdown(summary: pd.DataFrame, title: str = "Monte Carlo summary") 
 
 def law_heading(law: str) -> str:
     """A law's name in tables: marked when the law is an idealisation (it reads what no vehicle measures)."""
-    from entryguide.plugin import registry
-
     return f"{law} (idealisation)" if law in registry.REGISTRY and registry.get(law).idealised else law
 
 
@@ -495,7 +494,9 @@ def paired_differences(runs: pd.DataFrame, laws: list[str], against: str | None 
     """Paired differences (same draws) between every pair of laws (or each law against ``against``),
     with 95 % t intervals.  Only runs where both laws reached V_f are paired.
     """
-    from scipy.special import stdtrit  # Student's t quantile: scipy.stats.t.ppf's own, without scipy.stats' import
+    # lazy: scipy.special (0.2 s) that montecarlo's summary does without; stdtrit, Student's t quantile, is
+    # scipy.stats.t.ppf's own, without scipy.stats' import (0.5 s more)
+    from scipy.special import stdtrit
 
     out = []
     for a, b in _pairs(laws, against):

@@ -15,13 +15,15 @@ whatever the number of tasks.
   an existing one reached at a scheduler address, or, without one, a local cluster on
   the loopback interface started for the campaign and closed with it.  Every result
   carries the source hash and kernel-cache key of the worker that flew it; a worker
-  running other code is refused.  A scheduler address is checked, and probed before
-  distributed's Client meets it, in :mod:`entryguide.campaign.dask_scheduler`.
+  running other code is refused.  A scheduler address is checked in
+  :mod:`entryguide.campaign.dask_scheduler`, and probed before distributed's Client meets it in
+  :mod:`entryguide.campaign.dask_probe`.
 
 Nothing here imports Dask until a Dask backend is opened.
 """
 from __future__ import annotations
 
+import ctypes
 import logging
 import math
 import multiprocessing as mp
@@ -31,14 +33,16 @@ import sys
 import threading
 import time
 import uuid
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Iterator, Sequence
 
+from entryguide._jit import cache_key
 from entryguide.campaign.dask_scheduler import check_scheduler_address, probe_scheduler
 from entryguide.errors import CampaignError, ConfigError, Error
+from entryguide.provenance import source_sha256
 
 BACKENDS = ("local", "dask")
 DASK_INSTALL = 'pip install "entryguide[dask]"'
@@ -125,8 +129,10 @@ def check_scheduler_timeout(timeout: float | None) -> float:
 
 
 def _import_distributed():
+    """The ``distributed`` module for the campaign's side (a task on a worker imports its own); a ConfigError saying
+    how to install it when it is not."""
     try:
-        import distributed
+        import distributed  # lazy: an optional dependency (the dask extra)
     except ImportError:
         raise ConfigError("‹backend›", f"dask is not installed; install the extra with: {DASK_INSTALL}") from None
     return distributed
@@ -143,7 +149,7 @@ def open_backend(choice: BackendChoice, close_in_workers: Sequence[int] = ()) ->
         yield LocalBackend(choice.workers, tuple(close_in_workers))
         return
     distributed = _import_distributed()
-    import dask
+    import dask  # lazy: an optional dependency (the dask extra; loaded already by distributed)
 
     cluster = None
     if choice.scheduler is not None:  # a server that is not a Dask scheduler is refused before distributed meets it
@@ -222,8 +228,6 @@ def _die_with_parent(parent_pid: int) -> None:
     """
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
-
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
         except (OSError, AttributeError):
             pass
@@ -307,9 +311,6 @@ class LocalBackend:
 
 def code_identity() -> tuple[str, str]:
     """(source hash, kernel-cache key) of the running entryguide: what a worker must share with the client."""
-    from entryguide._jit import cache_key
-    from entryguide.provenance import source_sha256
-
     return source_sha256(), cache_key()
 
 
@@ -321,7 +322,7 @@ def _context(context):
 def _dask_call(fn: Callable, context, task):
     """Run ``fn(context, task)`` on a Dask worker; returns (worker, its code identity, result)."""
     try:
-        from distributed import get_worker
+        from distributed import get_worker  # lazy: an optional dependency (loaded on a Dask worker)
 
         where = get_worker().address
     except (ImportError, ValueError):
@@ -353,8 +354,6 @@ class DaskBackend:
 
     def run(self, fn: Callable, context, tasks: Sequence, on_result: Callable, notify: Callable = print) -> None:
         """``on_result(task, fn(context, task))`` for every task, once each (see the module docstring)."""
-        from distributed import as_completed
-
         if not tasks:
             return
         client = self.client
@@ -366,7 +365,7 @@ class DaskBackend:
         attempts = [0] * len(tasks)
         stored = set()
         window_at = [0.0, WINDOW_PER_WORKER]
-        ac = as_completed(loop=client.loop)
+        ac = _import_distributed().as_completed(loop=client.loop)
 
         def window() -> int:
             now = time.monotonic()
@@ -432,11 +431,8 @@ class DaskBackend:
 
 def _worker_lost(exc: BaseException) -> bool:
     """True for the errors of a task whose worker died (or was lost) rather than of the task itself."""
-    from concurrent.futures import CancelledError
-
-    from distributed import KilledWorker
-
-    return isinstance(exc, (KilledWorker, CancelledError)) or type(exc).__name__ in ("FutureCancelledError",)
+    lost = (_import_distributed().KilledWorker, CancelledError)
+    return isinstance(exc, lost) or type(exc).__name__ in ("FutureCancelledError",)
 
 
 def _label(task) -> str:

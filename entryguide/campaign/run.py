@@ -209,7 +209,7 @@ def _fly_tasks(backend, ctx: ChunkContext, tasks: list, plan: Plan, folder: Path
                progress: bool) -> None:
     """Fly ``tasks`` on ``backend``, each result stored as it arrives, with a progress bar of the law runs and
     the draws' bound flights; a stop (Ctrl-C, SIGTERM, SIGHUP) keeps every stored part and says how to go on."""
-    from tqdm import tqdm  # the progress bar loads here: a campaign with nothing left to fly needs none
+    from tqdm import tqdm  # lazy: the progress bar (6 ms) loads here: a campaign with nothing left to fly needs none
 
     runs = len(plan.laws) * plan.runs
     bounds = plan.runs if bounds_flown(plan.config) else 0

@@ -20,6 +20,7 @@ Every hint this module gives is a command that works (:func:`resume_command`).
 from __future__ import annotations
 
 import errno
+import fcntl
 import os
 import platform
 import re
@@ -29,9 +30,11 @@ from functools import cached_property
 from pathlib import Path
 from typing import Callable
 
+import numba
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import scipy
 
 from entryguide.analysis.stats import summary_columns, summary_markdown, summary_of_batches
 from entryguide.campaign.plan import Plan, plan_with
@@ -139,8 +142,6 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
     within a process.  With ``create`` a missing folder is made, and removed again if the block fails
     before writing anything into it.
     """
-    import fcntl
-
     folder = Path(folder)
     check_output_path(folder, "‹out›" if create else "campaign folder")
     if folder.exists() and not folder.is_dir():
@@ -194,8 +195,6 @@ def campaign_lock(folder: str | Path, command: str = "", create: bool = False):
 def lock_holder(folder: str | Path) -> str | None:
     """What holds ``folder``'s lock (the holder's pid and command) while another process flies it; None when
     no process does (nothing is created or written)."""
-    import fcntl
-
     path = Path(folder) / LOCK_FILE
     if os.path.realpath(folder) in _LOCKS:
         return None
@@ -346,9 +345,6 @@ def assemble_runs(plan: Plan, folder: Path):
 def manifest_record(plan: Plan, folder: Path, setup: Setup, reference: Reference, where: dict, wall: float,
                     flown: int, command: str) -> dict:
     """What manifest.json says of a finished campaign: the code that flew it, its commands, plan and machine."""
-    import numba  # the versions only: loaded already by the flights (no start-up cost)
-    import scipy
-
     return {
         "complete": True,
         **provenance(),  # the code that flew: version, git revision, source hash, kernel cache key
@@ -391,8 +387,6 @@ def read_campaign_file(path: Path, fix: str, columns: list[str] | None = None, a
                        categories: list[str] | None = None):
     """A JSON or parquet file of a campaign folder (parquet: ``columns`` of it, ``categories`` as
     categoricals, or an arrow table if ``arrow``); missing or damaged: a CampaignError saying ``fix``."""
-    import pyarrow as pa
-
     try:
         if path.suffix == ".json":
             return read_json(path)

@@ -10,6 +10,7 @@ them resumes at the first one it has not finished (``done``), none flown twice.
 from __future__ import annotations
 
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable
 
@@ -87,8 +88,6 @@ def other_trigger(setup: Setup) -> str:
 
 def store_other_trigger(folder: Path, config, fingerprint: str, workers: int = 1) -> None:
     """Fly the campaign's laws with the other parachute trigger on the same draws (Dutta & Way's comparison)."""
-    from dataclasses import replace
-
     setup, reference, draws, inputs = variant_inputs(config)
     trigger = other_trigger(config.setup)
     box = replace(config.setup.targets.deploy, trigger=trigger)

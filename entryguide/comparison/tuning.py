@@ -49,6 +49,7 @@ import numpy as np
 import pandas as pd
 
 from entryguide.analysis.stats import fmt
+from entryguide.campaign.plan import campaign_inputs, plan_with
 from entryguide.comparison.variants import (
     Variant,
     apply_changes,
@@ -56,10 +57,14 @@ from entryguide.comparison.variants import (
     fly_variants,
     load_variants,
     store_variants,
+    variant_inputs,
+    variants_path,
 )
 from entryguide.config.model import Config, Setup
 from entryguide.config.parse import RK4_STABLE, build_dataclass, validate_setup
 from entryguide.errors import ConfigError
+from entryguide.io import read_json, write_json
+from entryguide.plugin.registry import REGISTRY, USER_LAWS, get, label, tuned_laws
 
 TUNING = "tuning"  #: variants/tuning.parquet (the tuned gains on the campaign's draws) and variants/tuning.json
 #: variants/tuning_ideal_loop.*: the same laws tuned in the paper's ideal loop (a flight-like campaign's realism cost)
@@ -155,8 +160,6 @@ class Candidate:
 
 def knobs(law: str):
     """The law's tuning knobs (``Law.tuning``); ConfigError for a law that declares none."""
-    from entryguide.plugin.registry import USER_LAWS, get, tuned_laws
-
     spec = get(law)
     if spec.law.tuning is None:
         raise ConfigError("‹law›", f"no gains to tune for law {law!r}; tunable laws: {', '.join(tuned_laws(USER_LAWS))}")
@@ -170,23 +173,17 @@ def describe_gains(law: str, params: dict) -> str:
 
 def gains(law: str, setup: Setup, m: float, r: float) -> dict:
     """The parameters of ``law`` at grid point (m, r) around the gains of ``setup`` (config units)."""
-    from entryguide.plugin.registry import get
-
     return knobs(law).gains(get(law).resolved(setup), m, r)
 
 
 def drag_error_poles(law: str, setup: Setup) -> np.ndarray:
     """Poles of the ideal drag-error dynamics the law's gains place in ``setup`` (1/s; ``Law.tuning.poles``)."""
-    from entryguide.plugin.registry import get
-
     return np.asarray(knobs(law).poles(get(law).resolved(setup)))
 
 
 def _others_pinned(base: Setup, law: str) -> Setup:
     """``base`` with every other law's derived parameters fixed at their values (a law whose defaults derive from
     eps0, like HGOGL's, is not moved by a candidate of the paper's law, nor judged with it)."""
-    from entryguide.plugin.registry import REGISTRY
-
     setup = base
     for name, spec in REGISTRY.items():
         if name != law and spec.configurable:
@@ -197,8 +194,6 @@ def _others_pinned(base: Setup, law: str) -> Setup:
 def has_observer_knob(law: str) -> bool:
     """Whether the law's observer gain is the campaign's observer epsilon: a high-gain observer (``Law.observer``)
     reading the shared ``[observer]`` section (``Law.uses``)."""
-    from entryguide.plugin.registry import get
-
     spec = get(law).law
     return spec.tuning is not None and spec.observer and "observer" in spec.uses
 
@@ -206,8 +201,6 @@ def has_observer_knob(law: str) -> bool:
 def infeasible_reason(law: str, base: Setup, params: dict, observer_eps_s: float | None = None) -> str:
     """Why ``law`` cannot fly ``params`` (and ``observer_eps_s``, if given) on ``base`` ("" if it can): ranges,
     validate_setup (the other laws' derived parameters held; RK4 of the observer), RK4 of its drag-error poles."""
-    from entryguide.plugin.registry import get
-
     spec = get(law)
     try:
         build_dataclass(spec.parameters, params, law, getattr(base.laws, spec.attribute))
@@ -370,8 +363,6 @@ def tuning_config(config: Config, runs: int | None = None, seed: int | None = No
     """The tuning draws' configuration: ``config`` with ``runs`` (default: min(200, the campaign's)) and ``seed``
     (default: the campaign's + 1); a Saltelli design becomes random sampling.  The seed must differ from the
     campaign's: never tune on the evaluation draws."""
-    from entryguide.campaign.plan import plan_with
-
     mc = config.montecarlo
     runs = min(TUNING_RUNS, mc.runs) if runs is None else runs
     if seed is None:
@@ -390,8 +381,6 @@ def tune(config: Config, laws, runs: int | None = None, seed: int | None = None,
     loop (``loop``: changes to it, e.g. :func:`entryguide.comparison.extras.ideal_loop_changes`), then refine the observer
     epsilon at each law's chosen (m, r) where the law has that knob; nothing of the evaluation draws is used.
     ``grid``: a name of :data:`GRIDS` or a :class:`Grid`.  The same for any number of ``workers``."""
-    from entryguide.campaign.plan import campaign_inputs
-
     if isinstance(grid, Grid):
         name, g = "custom", grid
     elif grid in GRIDS:
@@ -409,8 +398,6 @@ def tune(config: Config, laws, runs: int | None = None, seed: int | None = None,
 def tuned_variants(result: TuningResult) -> list[Variant]:
     """The chosen gains of each law, as variants flown in the loop they were tuned in (laws without a feasible
     candidate are left out)."""
-    from entryguide.plugin.registry import label
-
     where = ", tuned in the ideal loop" if result.loop else ""
     out = []
     for law in result.laws:
@@ -432,15 +419,11 @@ def nominal_variants(result: TuningResult, setup: Setup) -> list[Variant]:
 
 def default_variants(laws) -> list[Variant]:
     """Each law at the configured gains (what the campaign itself flies)."""
-    from entryguide.plugin.registry import label
-
     return [Variant(f"default_{law}", f"{label(law)}, default gains", law) for law in laws]
 
 
 def fly_on_campaign(config: Config, variants: list[Variant], workers: int = 1):
     """(rows, nominal terminal values) of ``variants`` on the campaign's own (evaluation) draws."""
-    from entryguide.comparison.variants import variant_inputs
-
     setup, reference, draws, factors = variant_inputs(config)
     return fly_variants(variants, setup, reference, draws, factors, workers), \
         fly_variant_nominals(variants, config.setup, reference)
@@ -451,14 +434,10 @@ def store_tuning(folder: Path, config: Config, fingerprint: str, laws, workers: 
     """Tune ``laws`` on the tuning draws in the campaign's loop (``loop``: changes to it), fly the tuned gains in
     that loop on the campaign's draws, store both in folder/variants/ (``<name>.json``: the search;
     ``<name>.parquet``: the flown rows)."""
-    from entryguide.comparison.variants import variants_path
-    from entryguide.io import write_json
-
     result = tune(config, laws, workers=workers, loop=loop, grid=grid)
     if echo is not None:
         echo(search_text(result))
     variants = tuned_variants(result)
-    from entryguide.comparison.variants import variant_inputs
 
     setup, reference, draws, factors = variant_inputs(config)
     flown = fly_variants(variants, setup, reference, draws, factors, workers)
@@ -470,9 +449,6 @@ def store_tuning(folder: Path, config: Config, fingerprint: str, laws, workers: 
 
 def load_tuning(folder: Path, name: str = TUNING):
     """(search, flown rows, variants, nominal, fingerprint) stored by :func:`store_tuning`, or None."""
-    from entryguide.comparison.variants import variants_path
-    from entryguide.io import read_json
-
     path = variants_path(folder, name).with_suffix(".json")
     stored = load_variants(folder, name)
     if stored is None or not path.exists():

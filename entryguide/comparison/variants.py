@@ -18,8 +18,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from entryguide.campaign.backends import LocalBackend
+from entryguide.campaign.plan import campaign_inputs
+from entryguide.campaign.store import held_lock_fds
 from entryguide.config.model import Setup
 from entryguide.flight.reference import Reference
+from entryguide.flight.simulate import fly_entry, fly_many, terminal_table
+from entryguide.io import parquet_metadata, read_parquet, write_parquet
+from entryguide.plugin.registry import REGISTRY
 from entryguide.plugin.registry import get as get_law
 
 VARIANTS_DIR = "variants"
@@ -53,8 +59,6 @@ class Variant:
 
 def apply_changes(base: Setup, changes: dict) -> Setup:
     """``base`` with ``changes`` ({section: {field: value}}; a law's name for its parameters)."""
-    from entryguide.plugin.registry import REGISTRY
-
     setup = base
     for section, values in changes.items():
         if section in REGISTRY:  # a law's parameters (setup.laws.<law>)
@@ -65,8 +69,6 @@ def apply_changes(base: Setup, changes: dict) -> Setup:
 
 
 def _fly_task(_context, task):
-    from entryguide.flight.simulate import fly_many, terminal_table
-
     _, setup, law, reference, factors = task
     out, _, _ = fly_many(setup, law, factors, reference)
     return terminal_table(setup, out, law)
@@ -74,8 +76,6 @@ def _fly_task(_context, task):
 
 def variant_inputs(config):
     """``campaign_inputs`` of the campaign's first :data:`VARIANT_RUNS` runs: (setup, reference, draws, inputs)."""
-    from entryguide.campaign.plan import campaign_inputs
-
     setup, reference, draws, inputs = campaign_inputs(config)
     n = min(len(draws), VARIANT_RUNS)
     return setup, reference, draws.iloc[:n], inputs[:n]
@@ -95,16 +95,13 @@ def fly_variants(variants: list[Variant], base: Setup, reference: Reference, dra
     the campaign process); an open backend (the campaign's Dask cluster, from
     :func:`entryguide.comparison.extras.fly_extras`) flies them there.  The result is the same.
     """
-    from entryguide.campaign.backends import LocalBackend
-    from entryguide.campaign.store import held_lock_fds
-
     tasks = []
     for i, v in enumerate(variants):
         setup = v.setup(base)
         for a in range(0, len(factors), chunk_size):
             tasks.append(((i, a), setup, v.law, reference, factors[a:a + chunk_size]))
     results = {}
-    from tqdm import tqdm
+    from tqdm import tqdm  # lazy: 6 ms that a report built from stored variants does without
 
     # a bar on a terminal (tqdm turns itself off when stderr is not one): the extras of a report take a while
     bar = tqdm(total=len(variants) * len(factors), desc=f"{len(variants)} variant(s)", unit="run", disable=None,
@@ -132,8 +129,6 @@ def fly_variants(variants: list[Variant], base: Setup, reference: Reference, dra
 
 def fly_variant_nominals(variants: list[Variant], base: Setup, reference: Reference) -> dict[str, dict]:
     """Each variant's nominal flight (no dispersion) on ``base`` (the single-case set-up): terminal values."""
-    from entryguide.flight.simulate import fly_entry
-
     keys = ("status", "downrange_error_km", "altitude_error_km", "saturation_time_s")
     out = {}
     for v in variants:
@@ -188,8 +183,6 @@ def variants_path(folder: Path, name: str = ABLATION) -> Path:
 def store_variants(folder: Path, flown: pd.DataFrame, variants: list[Variant], nominal: dict, fingerprint: str,
                    name: str = ABLATION) -> Path:
     """Write a flown variant set with its definitions and nominal flights (parquet metadata)."""
-    from entryguide.io import write_parquet
-
     meta = {"fingerprint": fingerprint, "nominal": nominal,
             "variants": [dataclasses.asdict(v) for v in variants]}
     return write_parquet(flown, variants_path(folder, name), meta)
@@ -197,8 +190,6 @@ def store_variants(folder: Path, flown: pd.DataFrame, variants: list[Variant], n
 
 def load_variants(folder: Path, name: str = ABLATION):
     """(flown rows, variants, nominal terminal values) of a stored set, or None if absent."""
-    from entryguide.io import parquet_metadata, read_parquet
-
     path = variants_path(folder, name)
     if not path.exists():
         return None

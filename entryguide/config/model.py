@@ -8,7 +8,7 @@ kernels take.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass, replace
 
 from entryguide.fields import spec
 from entryguide.plugin.registry import DEFAULT_LAWS, LawParameters, resolve
@@ -244,8 +244,6 @@ class Dispersion:
 
 def _dispersion_class(unit: str, symbol: str, lo: float, hi: float, what: str) -> type:
     """A dispersion whose keys carry ``unit`` (low_<unit>, ..., sigma_<unit>): an additive offset in ``symbol``."""
-    from dataclasses import make_dataclass
-
     fields = [
         ("distribution", str, spec("uniform", choices=DISTRIBUTIONS)),
         (f"low_{unit}", float, spec(0.0, lo, hi, symbol, doc="lower bound (uniform, truncnormal)")),
@@ -455,8 +453,6 @@ class Setup:
 
     def with_law(self, law: str, **changes) -> "Setup":
         """A copy with some of law ``law``'s parameters changed (config units)."""
-        from dataclasses import replace
-
         attr = resolve(law).attribute
         return replace(self, laws=replace(self.laws, **{attr: replace(getattr(self.laws, attr), **changes)}))
 

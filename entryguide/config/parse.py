@@ -275,7 +275,7 @@ def validate_dispersion(spec_, d, where: str = "") -> None:
     if spec_.kind == "factor" and d.distribution == "normal" and mean - 6.0 * sigma <= -100.0:
         raise ConfigError(field, "a normal this wide can draw a non-positive factor; use truncnormal", where)
     if d.distribution == "truncnormal":
-        from scipy.stats import norm
+        from scipy.stats import norm  # lazy: 0.5 s that every configuration without a truncnormal does without
 
         a = (low - mean) / sigma
         b = (high - mean) / sigma

@@ -7,6 +7,7 @@ an edited file unnoticed.
 """
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -34,8 +35,6 @@ MAX_PROFILE_NODES = 100_000
 @lru_cache(maxsize=8)
 def file_sha256(path: str) -> str:
     """SHA-256 (hex) of a file's bytes."""
-    import hashlib
-
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -53,7 +52,7 @@ def read_profiles(path: str, where: str = "") -> Profiles:
     on a uniform grid of the file's smallest altitude spacing.  Errors are ConfigErrors
     naming the file and what is wrong.
     """
-    import pandas as pd
+    import pandas as pd  # lazy: pandas (0.3 s), for a profile file only; every command reads a configuration
 
     field = "atmosphere.perturbation.file"
     p = Path(path)

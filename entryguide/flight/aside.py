@@ -24,6 +24,13 @@ import subprocess
 import sys
 import threading
 
+from numba import types
+
+from entryguide._jit import is_cached, keeps_cache, on_first_compile
+from entryguide.core.contract import kernel_functions
+from entryguide.core.loop_plain import plain_loop
+from entryguide.plugin import registry
+
 BOUNDS = "--bounds"
 JOIN_TIMEOUT_S = 120.0  # beyond this the caller compiles on its own
 PLAIN, KERNELS = "plain", "kernels"  # a law's two items: its plain loop build, its own kernels (the full loop's)
@@ -67,8 +74,6 @@ def expect(laws, bounds: bool = False) -> None:
     global _hooked
     _expected.extend(name for name in [*laws, *([BOUNDS] if bounds else [])] if name not in _expected)
     if not _hooked:
-        from entryguide._jit import on_first_compile
-
         _hooked = True
         on_first_compile(_start)
 
@@ -81,20 +86,16 @@ def item(name: str, kind: str = PLAIN) -> str:
 def own_cycle(name: str) -> bool:
     """Whether law ``name`` has its own guidance cycle (``Law.cycle_parameter``: it always flies the full loop, so
     there is no plain build to make)."""
-    from entryguide.plugin import registry
-
     return registry.get(name).law.cycle_parameter is not None
 
 
 def _first_kernel(name: str):
     """The kernel whose cache entry tells whether ``name``'s first item is compiled (see :func:`main`'s order)."""
-    from entryguide.core import extremes
-    from entryguide.core.contract import kernel_functions
-    from entryguide.core.loop_plain import plain_loop
-    from entryguide.plugin import registry
-
     if name == BOUNDS:
-        return extremes.fly_constant_bank_batch
+        # lazy: only the bound flights need it; at import it would cost every single flight 1.5 ms (8 ms uncached)
+        from entryguide.core.extremes import fly_constant_bank_batch
+
+        return fly_constant_bank_batch
     if own_cycle(name):
         return registry.get(name).law.command
     return plain_loop(kernel_functions(registry.get(name).law)).fly_batch
@@ -102,8 +103,6 @@ def _first_kernel(name: str):
 
 def _worth_compiling(name: str) -> bool:
     """Whether the helper would leave ``name``'s first item in the cache for this process: cacheable, not cached."""
-    from entryguide._jit import is_cached, keeps_cache
-
     kernel = _first_kernel(name)
     return keeps_cache(kernel) and not is_cached(kernel)
 
@@ -159,10 +158,6 @@ def _say(what: str, name: str) -> None:
 def main(names: list[str]) -> None:
     """The helper: compile the items of ``names`` (laws, and BOUNDS for the bound flights'), reporting each."""
     threading.Thread(target=_exit_with_parent, daemon=True).start()
-    from numba import types
-
-    from entryguide._jit import is_cached
-    from entryguide.plugin import registry
 
     laws = [n for n in names if n != BOUNDS]
     plains = [n for n in laws if not own_cycle(n)]
@@ -172,12 +167,10 @@ def main(names: list[str]) -> None:
     for work in order:
         kind, _, name = work.partition(":")
         if work == BOUNDS:
-            from entryguide.core.extremes import fly_constant_bank_batch
-
             _say("start", work)
             # as bounds.fly_physical_extremes calls it (C-contiguous float64 arrays); numba types, not a
             # string: the cache's index keys an entry by the signature object it was compiled for
-            fly_constant_bank_batch.compile((vec, mat, types.float64, mat))
+            _first_kernel(BOUNDS).compile((vec, mat, types.float64, mat))
         elif kind == PLAIN:
             build = _first_kernel(name)
             if is_cached(build):

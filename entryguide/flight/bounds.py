@@ -53,12 +53,21 @@ altitude_floor_km`` the part of the altitude error that better drag tracking cou
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
+import pyarrow.compute as pc
 
 from entryguide.config.model import Setup
+from entryguide.core import layout as ly
+from entryguide.core.atmosphere import profile_ratio
+from entryguide.core.extremes import fly_constant_bank_batch
+from entryguide.core.reference import reference_at
+from entryguide.flight.dispersions import RunInputs
 from entryguide.flight.reference import Reference
+from entryguide.flight.simulate import fly_many, terminal_table
+from entryguide.flight.vectors import initial_state, parameter_vector, run_parameters
 from entryguide.io import columns_table
 from entryguide.plugin.registry import constant_bank_law
 
@@ -86,16 +95,10 @@ def altitude_floor_km(setup: Setup, reference: Reference, factors) -> np.ndarray
     which is h = f_hs (h*_f + hs ln(k / c)) without a profile and is refined by Newton's
     method (on the profile's C1 interpolant) with one.
     """
-    from entryguide.flight.dispersions import RunInputs
-    from entryguide.flight.vectors import run_parameters
-
     hs_km = setup.planet.scale_height_m / 1e3
     if not isinstance(factors, (RunInputs, pd.DataFrame)):
         f = np.atleast_2d(factors)
         return reference.altitude_error_km + hs_km * np.log(f[:, 1] * f[:, 3] / f[:, 0])
-    from entryguide.core import layout as ly
-    from entryguide.core.atmosphere import profile_ratio
-    from entryguide.flight.vectors import parameter_vector
 
     batch = run_parameters(parameter_vector(setup, constant_bank_law().name), factors)
     k = batch[:, ly.P_DENSITY_FACTOR] * batch[:, ly.P_CD_FACTOR] / batch[:, ly.P_MASS_FACTOR]
@@ -122,9 +125,6 @@ def altitude_floor_km(setup: Setup, reference: Reference, factors) -> np.ndarray
 
 def _reference_final_drag(reference: Reference) -> float:
     """D*_f: the reference's drag at V_f (its table at the nominal arrival time), m/s^2."""
-    from entryguide.core import layout as ly
-    from entryguide.core.reference import reference_at
-
     return reference_at(reference.t_final_s, reference.table, reference.dt_s)[ly.REF_DRAG]
 
 
@@ -137,8 +137,6 @@ def downrange_bound_km(lift_up_km: np.ndarray, lift_down_km: np.ndarray, target_
 def physical_setup(setup: Setup) -> Setup:
     """The paper's ideal loop around ``setup``'s vehicle: continuous guidance, ideal actuator, no reversals
     (so no minimum bank).  The physical bound is flown in it."""
-    from dataclasses import replace
-
     return replace(setup, guidance=replace(setup.guidance, cycle_s=0.0),
                    actuator=replace(setup.actuator, model="ideal"),
                    lateral=replace(setup.lateral, reversals=False))
@@ -146,8 +144,6 @@ def physical_setup(setup: Setup) -> Setup:
 
 def fly_lift_extremes(setup: Setup, reference: Reference, factors) -> dict[str, np.ndarray]:
     """Every row of ``factors`` flown at constant bank 0 and 180 deg in ``setup``'s loop: downrange and status."""
-    from entryguide.flight.simulate import fly_many, terminal_table
-
     cols = {}
     for name, bank in (("lift_up", LIFT_UP_DEG), ("lift_down", LIFT_DOWN_DEG)):
         out, _, _ = fly_many(setup, constant_bank_law().name, factors, reference, bank_deg=bank)
@@ -160,10 +156,6 @@ def fly_lift_extremes(setup: Setup, reference: Reference, factors) -> dict[str, 
 def fly_physical_extremes(setup: Setup, factors) -> dict[str, np.ndarray]:
     """Every row of ``factors`` flown at constant bank 0 and 180 deg as the plant alone (no loop: the physical
     bound), by the step-controlled Dormand-Prince pair of :mod:`entryguide.core.extremes`: downrange and status."""
-    from entryguide.core import layout as ly
-    from entryguide.core.extremes import fly_constant_bank_batch
-    from entryguide.flight.vectors import initial_state, parameter_vector, run_parameters
-
     batch = np.ascontiguousarray(run_parameters(parameter_vector(setup, constant_bank_law().name), factors))
     y0 = initial_state(setup)[:ly.N_PLANT].copy()
     cols = {}
@@ -210,8 +202,6 @@ def bounds_table(runs: np.ndarray, columns: dict[str, np.ndarray]):
 def join_bounds(part, bounds):
     """A law's part (arrow table) with the bounds of its draws, the excess over the bound and the
     residual over the floor.  ``bounds``: the rows of the law's runs from a bounds part (the same runs, in order)."""
-    import pyarrow.compute as pc
-
     if not np.array_equal(part.column("run").to_numpy(), bounds.column("run").to_numpy()):
         raise ValueError("the bounds part does not hold the runs of the law's part")
     for key in BOUND_COLUMNS:

@@ -77,6 +77,13 @@ class RunInputs:
 
 # ---------------------------------------------------------------- sampling ----
 
+def _scipy_stats():
+    """scipy.stats, for the designs and inverse CDFs that need it."""
+    import scipy.stats  # lazy: 0.5 s that a single flight and a random, uniform campaign do without
+
+    return scipy.stats
+
+
 def unit_draws(mc, n_dims: int) -> tuple[np.ndarray, np.ndarray]:
     """Uniform draws in (0, 1), (runs, n_dims), and the per-run seed column.
 
@@ -87,7 +94,7 @@ def unit_draws(mc, n_dims: int) -> tuple[np.ndarray, np.ndarray]:
     """
     runs, seed = mc.runs, mc.seed
     if mc.sampling == "saltelli":
-        from SALib.sample import sobol as saltelli
+        from SALib.sample import sobol as saltelli  # lazy: SALib loads scipy.stats (0.5 s); only saltelli needs it
 
         problem = {"num_vars": n_dims, "names": [f"x{j}" for j in range(n_dims)], "bounds": [[0.0, 1.0]] * n_dims}
         with warnings.catch_warnings():
@@ -102,8 +109,7 @@ def unit_draws(mc, n_dims: int) -> tuple[np.ndarray, np.ndarray]:
             seeds[i] = run_seed
             u[i] = np.random.default_rng(run_seed).random(n_dims)
     else:
-        from scipy.stats import qmc
-
+        qmc = _scipy_stats().qmc
         rng = np.random.default_rng(seed)
         if mc.sampling == "lhs":
             u = qmc.LatinHypercube(d=n_dims, rng=rng).random(runs)
@@ -125,15 +131,11 @@ def values_from_unit(u: np.ndarray, d, unit: str = "pct", kind: str = "factor") 
     if d.distribution == "uniform":
         value = low + u * (high - low)
     elif d.distribution == "normal":
-        from scipy.stats import norm
-
-        value = norm.ppf(u, loc=mean, scale=sigma)
+        value = _scipy_stats().norm.ppf(u, loc=mean, scale=sigma)
     else:
-        from scipy.stats import truncnorm
-
         a = (low - mean) / sigma
         b = (high - mean) / sigma
-        value = truncnorm.ppf(u, a, b, loc=mean, scale=sigma)
+        value = _scipy_stats().truncnorm.ppf(u, a, b, loc=mean, scale=sigma)
     return 1.0 + value / 100.0 if kind == "factor" else value
 
 
@@ -144,7 +146,7 @@ def seeds_from_unit(u: np.ndarray) -> np.ndarray:
 
 def sample_draws(config: Config) -> pd.DataFrame:
     """The campaign's draws: run, seed and one column per applied value (the same for every law: paired)."""
-    import pandas as pd
+    import pandas as pd  # lazy: pandas (0.3 s), not for a single flight (this module is in its imports)
 
     dims = dimensions(config)
     u, seeds = unit_draws(config.montecarlo, len(dims))
@@ -161,10 +163,8 @@ def sample_draws(config: Config) -> pd.DataFrame:
         elif name == "noise":
             df[NOISE_SEED] = seeds_from_unit(u[:, j])
         elif name in navigation:
-            from scipy.stats import norm
-
             draw = navigation[name]  # normal, its scale the 3-sigma
-            df[draw.column] = norm.ppf(u[:, j]) * getattr(config.setup.navigation, draw.scale) / 3.0
+            df[draw.column] = _scipy_stats().norm.ppf(u[:, j]) * getattr(config.setup.navigation, draw.scale) / 3.0
         else:
             spec = by_name[name]
             df[spec.column] = values_from_unit(u[:, j], config.dispersions[name], spec.unit, spec.kind)

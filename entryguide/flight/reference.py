@@ -25,7 +25,9 @@ from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 
+import numba
 import numpy as np
+import scipy  # its version only: numba imports it itself (scipy.optimize loads in design_bank_profile)
 
 from entryguide import _jit
 from entryguide.config.model import Actuator, DeployBox, Factors, Guidance, Lateral, Setup
@@ -76,7 +78,7 @@ class Reference:
 
     def to_frame(self):
         """The profile and its bank history as a DataFrame (units in column names)."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas (0.3 s), not for a single flight (this module is in its imports)
 
         return pd.DataFrame(
             {
@@ -152,7 +154,7 @@ def design_bank_profile(setup: Setup, dt: float, loop=None) -> tuple[float, floa
             return np.array([1e3, 1e3])
         return np.array(terminal_errors_km(setup, out))
 
-    from scipy.optimize import least_squares  # only a design needs scipy (a stored one does not)
+    from scipy.optimize import least_squares  # lazy: 0.2 s that a stored design (a warm start) does without
 
     best = None
     for guess in ((60.0, 60.0), (90.0, 30.0), (30.0, 90.0)):
@@ -261,9 +263,6 @@ def design_key(setup: Setup) -> str:
     """SHA-256 (hex) of everything that defines the design of ``setup`` (a :func:`reference_setup`): the plant,
     the vehicle, the entry and the targets, the step, the designer and its kernels; not the laws (an installed
     or edited law changes no reference)."""
-    import numba
-    import scipy  # numba has imported it already; its optimize module is not loaded here
-
     designing = {name: dataclasses.asdict(getattr(setup, name)) for name in ("planet", "vehicle", "entry", "targets")}
     designing["step_s"] = setup.numerics.step_s
     h = hashlib.sha256()

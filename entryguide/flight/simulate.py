@@ -7,6 +7,7 @@ vectors into named, unit-labelled columns for both.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import TYPE_CHECKING
@@ -19,8 +20,8 @@ from entryguide.core.loop_plain import loop_for
 from entryguide.errors import ConfigError
 from entryguide.flight import aside
 from entryguide.flight.deploy import in_box, speed_of_sound_ms
-from entryguide.flight.target import distance_to_target_km, dot3, target_coordinates_km, unit_vector
 from entryguide.flight.reference import Reference, build_reference
+from entryguide.flight.target import distance_to_target_km, dot3, target_coordinates_km, unit_vector
 from entryguide.flight.vectors import factor_columns, factors_of, initial_state, parameter_vector, run_parameters
 from entryguide.plugin import registry as law_registry
 from entryguide.plugin.registry import LawSpec, resolve
@@ -191,7 +192,7 @@ def trajectory_frame(setup: Setup, rows: np.ndarray, law: "LawSpec | str") -> pd
     reversals, else 1) with the lateral sign; ``demand`` is the law's cos(sigma) before that
     limit.  The law's own states and diagnostics follow, named by its module.
     """
-    import pandas as pd
+    import pandas as pd  # lazy: pandas (0.3 s), for a trajectory only: a single flight without --out does without
 
     st = lambda i: rows[:, 1 + i]  # noqa: E731
     aux = lambda i: rows[:, ly.R_AUX0 + i]  # noqa: E731
@@ -367,8 +368,6 @@ def kernel_ms_per_run(setup: Setup, law: str, draws, reference: Reference, repea
     The first (unmeasured) call compiles or loads the cache. Returns (ms per run, out of the
     last call). For the benchmark scripts; never for assertions (timings are not tested).
     """
-    import time
-
     fly_many(setup, law, draws[:2], reference, model=model)
     best, out = math.inf, None
     for _ in range(repeat):

@@ -26,6 +26,8 @@ import math
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
+import numpy as np
+
 from entryguide._jit import njit  # noqa: F401 - a law's kernels are compiled with the project's policy and cache
 from entryguide.core import layout as ly
 from entryguide.core.contract import LawSpecError
@@ -86,8 +88,6 @@ def second_order_tuning(k1: str, k2: str, short1: str, short2: str) -> Tuning:
     """The knobs of a law whose ideal drag-error dynamics are s^2 + k2 s + k1 (parameters named ``k1``, 1/s^2,
     and ``k2``, 1/s): k1 m^2, k2 m r, i.e. natural frequency x m and damping ratio x r; ``short1``, ``short2``
     name them in text."""
-    import numpy as np
-
     def gains(values, m, r):
         return {k1: m * m * values[k1], k2: m * r * values[k2]}
 

@@ -2,10 +2,16 @@
 
 Any set of laws: colours come from each law's specification (``Law.color``), the observer panel shows
 the laws that declare an observer.  A study adds its own figures through its ``figures`` hook.
+
+matplotlib loads in the functions that draw (:func:`setup_matplotlib`), not with this module: a measured
+start-up cost (0.4-0.5 s, ``python -X importtime``) that the commands importing the report without
+drawing (``entryguide sensitivity``; a comparison until its campaign is flown) do without.
 """
 from __future__ import annotations
 
 import functools
+import os
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -34,8 +40,9 @@ def law_colors(laws: tuple[str, ...]) -> dict[str, str]:
     (``Law.color``), else the one its place among the registered laws without a colour of their own
     gives it from matplotlib's tab10 and then tab20's light shades (no law's own colour among them);
     a law that is not registered takes the next ones; hex strings."""
-    from matplotlib import colormaps
-    from matplotlib.colors import to_hex
+    from matplotlib import colormaps, colors  # lazy: matplotlib, module docstring
+
+    to_hex = colors.to_hex
 
     def own(law):
         return registry.get(law).law.color if law in registry.REGISTRY else None
@@ -113,10 +120,10 @@ def legend(ax, **kw) -> None:
 
 def setup_matplotlib():
     """matplotlib on the Agg backend with the report's style; returns pyplot."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib, module docstring
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: after the backend is chosen
 
     plt.rcParams.update({"figure.dpi": 110, "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
                          "legend.fontsize": 8, "svg.hashsalt": "entryguide"})
@@ -126,7 +133,7 @@ def setup_matplotlib():
 def save_figure(fig, folder: Path, name: str) -> None:
     """Write ``fig`` as folder/name (PNG, no creation metadata: the same bytes for the same figure) and close it;
     within :func:`parallel_figures`, in a forked process while the next figure is drawn."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib, module docstring (setup_matplotlib has loaded it)
 
     writer = _WRITER[0]
     if writer is not None and writer.submit(fig, Path(folder) / name):
@@ -151,8 +158,6 @@ class _ForkedWriter:
         self.jobs, self.children = jobs, {}
 
     def submit(self, fig, path: Path) -> bool:
-        import os
-
         if self.jobs < 2 or not fork_safe():
             return False
         while len(self.children) >= self.jobs:
@@ -169,8 +174,6 @@ class _ForkedWriter:
         return True
 
     def _reap_oldest(self, rewrite: bool = True) -> None:
-        import os
-
         pid = next(iter(self.children))
         fig, path = self.children.pop(pid)
         _, status = os.waitpid(pid, 0)
@@ -186,9 +189,6 @@ class _ForkedWriter:
 def fork_safe() -> bool:
     """Whether this process may fork a figure writer: POSIX, and no thread but this one (a lock another
     thread holds would stay held in the child)."""
-    import os
-    import threading
-
     return hasattr(os, "fork") and threading.active_count() == 1
 
 

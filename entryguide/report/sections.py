@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from entryguide.analysis.sensitivity import regression_indices, sobol_indices
 from entryguide.analysis.stats import (
     ABS_QUANTITIES,
     LOAD_QUANTITIES,
@@ -26,19 +27,27 @@ from entryguide.analysis.stats import (
     tails_note,
 )
 from entryguide.comparison.extras import IDEAL_LOOP, OTHER_TRIGGER, flight_like, other_trigger, tuning_laws
+from entryguide.comparison.tuning import (
+    TUNING,
+    TUNING_IDEAL_LOOP,
+    candidate_table,
+    gains_rows,
+    load_tuning,
+    procedure_text,
+    refinement_table,
+)
 from entryguide.comparison.variants import apply_changes, load_variants, same_runs
-from entryguide.config.model import FACTOR_NAMES, Setup
+from entryguide.config.model import DISPERSED, FACTOR_NAMES, Setup
 from entryguide.config.parse import config_to_dict
 from entryguide.flight.bounds import has_bounds
 from entryguide.flight.deploy import deploy_ellipse, in_box
 from entryguide.io import dumps_toml
+from entryguide.plugin import registry
 from entryguide.report.render import Block, fmt
 
 
 def law_parameters_text(setup: Setup, law: str) -> str:
     """A law's resolved parameters (config units), for the set-up table."""
-    from entryguide.plugin import registry
-
     spec = registry.get(law)
     values = spec.resolved(setup)
     units = {p.name: p.unit for p in spec.law.parameters}
@@ -59,8 +68,6 @@ def loop_text(setup: Setup) -> str:
 
 def dispersion_rows(config) -> list[list[str]]:
     """Every dispersed quantity with its distribution (the paper's Table 2 first), the atmosphere and the sensors."""
-    from entryguide.config.model import DISPERSED
-
     rows = [["Dispersion", "distribution", "bounds or moments"]]
     for spec in DISPERSED:
         if spec.name not in config.dispersions:
@@ -276,15 +283,6 @@ def _tuned_rows(flown: pd.DataFrame, law: str) -> pd.DataFrame:
 def tuning_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
     """The equal tuning of every flown law that declares knobs (when the campaign flies at least two): the search,
     the tuned gains, and each law at default and tuned gains on the campaign's draws.  Flies nothing."""
-    from entryguide.comparison.tuning import (
-        TUNING,
-        candidate_table,
-        gains_rows,
-        load_tuning,
-        procedure_text,
-        refinement_table,
-    )
-
     tuned_laws = tuning_laws(laws)
     if not tuned_laws:
         return []
@@ -427,8 +425,6 @@ def trigger_blocks(folder: Path, plan, runs: pd.DataFrame, laws: list[str], figs
 def realism_tuned_blocks(folder: Path, plan, runs: pd.DataFrame, ideal: pd.DataFrame, laws: list[str]) -> list[Block]:
     """What realism costs at default and at tuned gains: each tuned law in each loop at the gains tuned for that
     loop (``variants/tuning.*`` in this campaign's loop, ``variants/tuning_ideal_loop.*`` in the ideal one)."""
-    from entryguide.comparison.tuning import TUNING, TUNING_IDEAL_LOOP, load_tuning
-
     tuned_laws = tuning_laws(laws)
     if not tuned_laws:
         return []
@@ -502,8 +498,6 @@ def lateral_blocks(summary: pd.DataFrame, laws: list[str], setup: Setup) -> list
 
 def sensitivity_blocks(config, runs: pd.DataFrame, laws: list[str]) -> list[Block]:
     """Which dispersion drives which miss (entryguide.analysis.sensitivity): the ranking per law and error."""
-    from entryguide.analysis.sensitivity import regression_indices, sobol_indices
-
     b = [Block("h2", "Which factor drives the miss")]
     saltelli = config.montecarlo.sampling == "saltelli"
     b.append(Block("p", ("First-order and total Sobol indices with 95 % confidence half-widths (SALib, Saltelli "

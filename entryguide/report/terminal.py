@@ -1,10 +1,21 @@
-"""What the commands print and write beside the API's results: terminal reports, JSON, the laws table."""
+"""What the commands print and write beside the API's results: terminal reports, JSON, the laws table.
+
+The commands that import it have loaded numba (the configuration and the laws) already; pandas and
+pyarrow load in the functions that write parquet or read a campaign, so that `single` runs without them.
+"""
 from __future__ import annotations
 
 import dataclasses
 import errno
 import math
+import shutil
+import textwrap
 from pathlib import Path
+
+from entryguide.config.model import DISPERSED, FACTOR_NAMES
+from entryguide.errors import OutputError
+from entryguide.flight.reference import build_reference
+from entryguide.provenance import describe, provenance
 
 SINGLE_JSON_KEYS = (
     "status", "t_final_s", "h_final_km", "v_final_kms", "downrange_km", "downrange_error_km", "altitude_error_km",
@@ -21,9 +32,6 @@ def laws_table(laws, width: int | None = None) -> str:
     ``width`` characters (default: ``COLUMNS`` when set, else the terminal's; unbounded when the output
     is no terminal, so that ``entryguide laws | grep`` gets whole rows), else the label beside the
     name and the source wrapped under it."""
-    import shutil
-    import textwrap
-
     width = width or shutil.get_terminal_size(fallback=(10**6, 24)).columns
     rows = [(law.name, law.label, law.source) for law in laws]
     w0 = max(len("name"), *(len(r[0]) for r in rows))
@@ -40,11 +48,9 @@ def laws_table(laws, width: int | None = None) -> str:
 
 def check_out_folder(out) -> None:
     """``--out`` of `single` must be a folder (or not exist yet): checked before anything flies."""
-    from entryguide.errors import OutputError
-
     if out is None:
         return
-    from entryguide.io import check_output_path
+    from entryguide.io import check_output_path  # lazy: pandas, pyarrow (0.3 s): not for single without --out
 
     check_output_path(out)
     if Path(out).exists() and not Path(out).is_dir():
@@ -54,8 +60,7 @@ def check_out_folder(out) -> None:
 def check_out_file(out) -> None:
     """``--out`` of `reference` must be a file whose folder exists or can be made: checked before anything
     is designed (a folder there, or a file where a folder of its path should be, is an OutputError)."""
-    from entryguide.errors import OutputError
-    from entryguide.io import check_output_path
+    from entryguide.io import check_output_path  # lazy: pandas, pyarrow (0.3 s): not for single without --out
 
     check_output_path(out)
     out = Path(out)
@@ -106,8 +111,6 @@ def _finite_or_none(v):
 def not_flown(config) -> list[str]:
     """What ``config`` disperses that `single` does not fly (it flies the undispersed set-up with the factors
     given): the dispersions beyond the four plant factors, the atmosphere's perturbation, sensor noise."""
-    from entryguide.config.model import DISPERSED, FACTOR_NAMES
-
     out = []
     for spec in DISPERSED:
         if spec.name in config.dispersions and spec.name not in FACTOR_NAMES:
@@ -198,8 +201,6 @@ def single_report(flight, stored: dict | None = None, written: list | None = Non
             lines.append(f"re-flown run {int(stored['run'])}: matches the stored terminal values: yes, every field "
                          "exactly")
         else:
-            from entryguide.provenance import describe, provenance
-
             lines.append(f"re-flown run {int(stored['run'])}: matches the stored terminal values: NO: "
                          f"{mismatch_text(flight, stored)}; campaign flown by {stored['flown_by']}, re-flown by "
                          f"{describe(provenance())}")
@@ -210,8 +211,7 @@ def single_report(flight, stored: dict | None = None, written: list | None = Non
 
 def write_single_outputs(out: Path, flight, with_reference: bool = True) -> list[Path]:
     """trajectory.parquet (and the reference it tracked) into ``out``; returns the files written."""
-    from entryguide.flight.reference import build_reference
-    from entryguide.io import write_parquet
+    from entryguide.io import write_parquet  # lazy: pandas, pyarrow (0.3 s): not for single without --out
 
     meta = {"law": flight.law, "factors": dataclasses.asdict(flight.factors), "terminal": flight.terminal}
     written = [write_parquet(flight.trajectory, Path(out) / "trajectory.parquet", meta)]
@@ -222,7 +222,7 @@ def write_single_outputs(out: Path, flight, with_reference: bool = True) -> list
 
 def write_reference(ref, out: Path) -> Path:
     """The reference profile of `entryguide reference` as parquet."""
-    from entryguide.io import write_parquet
+    from entryguide.io import write_parquet  # lazy: pandas, pyarrow (0.3 s): not for single without --out
 
     return write_parquet(ref.to_frame(), out, {"bank_at_entry_deg": ref.bank_high_deg,
                                                 "bank_at_v_final_deg": ref.bank_low_deg})
@@ -230,7 +230,7 @@ def write_reference(ref, out: Path) -> Path:
 
 def campaign_report(campaign) -> str:
     """The statistics table and one line of figures printed at the end of `entryguide montecarlo`."""
-    from entryguide.analysis.stats import terminal_text
+    from entryguide.analysis.stats import terminal_text  # lazy: pandas (0.3 s): not for single
 
     m = campaign.manifest
     n = m["workers"]

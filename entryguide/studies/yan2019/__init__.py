@@ -15,7 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from entryguide.plugin.study import ExtrasContext, ReportContext, Study
+from entryguide.report.figures import save_figure, setup_matplotlib
+from entryguide.studies.yan2019.ablation import ablation_blocks, ablation_rows, store_ablation
+from entryguide.studies.yan2019.claims import claims_blocks
 from entryguide.studies.yan2019.table3 import PAPER_LAWS, PAPER_TABLE3, TABLE3_NOTE
+from entryguide.studies.yan2019.tuning import tuned_claim, tuning_blocks
 
 
 class Yan2019(Study):
@@ -30,15 +34,11 @@ class Yan2019(Study):
         return TABLE3_NOTE
 
     def fly(self, ctx: ExtrasContext) -> None:
-        from entryguide.studies.yan2019.ablation import store_ablation
-
         ctx.say("ablation: the paper's law with one part changed at a time, and HGOGL, on the same draws")
         store_ablation(ctx.folder, ctx.config, ctx.fingerprint, ctx.workers)
         # the equal tuning of both laws is the framework's (entryguide.comparison.extras.fly_extras); the study judges it
 
     def figures(self, folder: Path, nominal: dict, laws: list[str]) -> list[tuple[str, str]]:
-        from entryguide.report.figures import save_figure, setup_matplotlib
-
         plt = setup_matplotlib()
         u = np.linspace(-3, 3, 601)  # Fig. 1 of the paper: tanh against sat
         fig, ax = plt.subplots(figsize=(5, 3.2))
@@ -51,10 +51,6 @@ class Yan2019(Study):
         return [("fig1_tanh_sat.png", "Fig. 1: tanh(u) against sat(u)")]
 
     def sections(self, ctx: ReportContext) -> list:
-        from entryguide.studies.yan2019.ablation import ablation_blocks, ablation_rows
-        from entryguide.studies.yan2019.claims import claims_blocks
-        from entryguide.studies.yan2019.tuning import tuned_claim, tuning_blocks
-
         ablation, ablation_nominal, same_plan = ablation_rows(ctx.folder, ctx.plan, ctx.runs)
         return (ablation_blocks(ablation, ablation_nominal, same_plan, ctx.folder, ctx.plan.runs)
                 + tuning_blocks(ctx.folder, ctx.plan, ctx.runs)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from entryguide.analysis.stats import ABS_QUANTITIES, QUANTITIES, describe, paired_differences
+from entryguide.analysis.stats import ABS_QUANTITIES, QUANTITIES, STATISTICS, describe, paired_differences
 from entryguide.comparison.tuning import TuningResult, load_tuning
 from entryguide.comparison.tuning import procedure_text as engine_procedure_text
 from entryguide.comparison.variants import same_runs
@@ -76,8 +76,6 @@ def verdict(cmp: dict) -> str:
 
 def side_by_side_rows(cmp: dict) -> list[list[str]]:
     """Table 3 at default and at tuned gains, one column per (law, setting)."""
-    from entryguide.analysis.stats import STATISTICS
-
     cols = [(law, s) for s in ("default", "tuned") for law in TUNED_LAWS]
     rows = [["Statistic (runs with status `ok`, km)"] + [f"{law}, {s} gains" for law, s in cols]]
     labels = {**QUANTITIES, **ABS_QUANTITIES}
