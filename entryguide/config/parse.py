@@ -293,6 +293,23 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None, chec
     for key in data:
         if key not in TOP_LEVEL:
             raise ConfigError(key, f"unknown section{_hint(key, TOP_LEVEL)}; allowed: {list(TOP_LEVEL)}", loc.where(key))
+    parts, preset = _setup_sections(data, base, loc)
+    setup = Setup(**parts, laws=law_registry.LawParameters(**_law_sections(data, base, preset, loc)))
+    mc = build_dataclass(MonteCarlo, data.get("montecarlo", {}), "montecarlo", base.montecarlo, loc)
+    validate_setup(setup, loc.where, mc.observer_gain_eps)
+    dispersions, sensors = _dispersions_and_sensors(data, base, loc)
+    atmosphere = _atmosphere(data, base, setup, source, loc, dispersions)
+    config = Config(setup=setup, dispersions=dispersions, montecarlo=mc, atmosphere=atmosphere, sensors=sensors)
+    if check_runs:
+        check_design(config, "montecarlo.runs", loc.where("montecarlo", "runs"))
+    _check_combinations(setup, dispersions, sensors, loc)
+    return Config(setup=setup, dispersions=dispersions, montecarlo=mc, atmosphere=atmosphere, sensors=sensors,
+                  source=source or base.source)
+
+
+def _setup_sections(data: dict, base: Config, loc) -> tuple[dict, str | None]:
+    """The set-up's sections of ``data`` over ``base``'s, each built and checked: ({section: dataclass}, the
+    ``[safeguards] preset`` named or None)."""
     parts = {}
     preset = None  # [safeguards] preset: its own values, and every law's (Law.safeguard_preset)
     for section, cls in SETUP_SECTIONS.items():
@@ -320,6 +337,12 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None, chec
                 nested[key] = build_dataclass(type(getattr(start, key)), values.pop(key), f"{section}.{key}",
                                               getattr(start, key), loc)
         parts[section] = dataclasses.replace(build_dataclass(cls, values, section, start, loc), **nested)
+    return parts, preset
+
+
+def _law_sections(data: dict, base: Config, preset: str | None, loc) -> dict:
+    """Every law's parameter section of ``data`` over ``base``'s (after the safeguard ``preset``'s values, if any):
+    {the law's attribute of LawParameters: its parameters}."""
     law_parts = {}
     for section, cls in LAW_SECTIONS.items():
         values = data.get(section, {})
@@ -330,9 +353,11 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None, chec
         if preset is not None:
             start = dataclasses.replace(start, **spec_.preset(preset))
         law_parts[spec_.attribute] = build_dataclass(cls, values, section, start, loc)
-    setup = Setup(**parts, laws=law_registry.LawParameters(**law_parts))
-    mc = build_dataclass(MonteCarlo, data.get("montecarlo", {}), "montecarlo", base.montecarlo, loc)
-    validate_setup(setup, loc.where, mc.observer_gain_eps)
+    return law_parts
+
+
+def _dispersions_and_sensors(data: dict, base: Config, loc) -> tuple[dict, Sensors]:
+    """([dispersions.*] and [sensors.*] tables over ``base``'s dispersions, each checked; the [sensors] values)."""
     dispersions = dict(base.dispersions)
     raw = data.get("dispersions", {})
     if not isinstance(raw, dict):
@@ -358,6 +383,11 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None, chec
             d = build_dataclass(cls, values, table, cls(), loc)
             validate_dispersion(spec_, d, loc.where(table))
             dispersions[name] = d
+    return dispersions, sensors
+
+
+def _atmosphere(data: dict, base: Config, setup, source: str, loc, dispersions: dict) -> AtmospherePerturbation:
+    """[atmosphere.perturbation] over ``base``'s, its profiles file read and checked."""
     atmosphere = base.atmosphere
     atm_raw = data.get("atmosphere", {})
     if not isinstance(atm_raw, dict):
@@ -373,9 +403,12 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None, chec
                               loc.where("atmosphere.perturbation"))
         atmosphere = build_dataclass(AtmospherePerturbation, values, "atmosphere.perturbation", base.atmosphere, loc)
         atmosphere = _resolve_profiles(atmosphere, setup, source, loc, dispersions)
-    config = Config(setup=setup, dispersions=dispersions, montecarlo=mc, atmosphere=atmosphere, sensors=sensors)
-    if check_runs:
-        check_design(config, "montecarlo.runs", loc.where("montecarlo", "runs"))
+    return atmosphere
+
+
+def _check_combinations(setup, dispersions: dict, sensors: Sensors, loc) -> None:
+    """What the sections allow one by one and not together: a constant navigation error with navigation on, white
+    noise with a continuous law."""
     offsets = [name for name in ("altitude", "speed", "flight_path") if name in dispersions]
     if setup.navigation.enabled and offsets:
         raise ConfigError(f"sensors.{offsets[0]}", "a constant navigation error cannot be combined with [navigation] "
@@ -386,8 +419,6 @@ def config_from_dict(data: dict, source: str = "", text: str | None = None, chec
         raise ConfigError("sensors.drag_noise_ms2/lift_noise_ms2", "white noise needs a sampled law: set "
                           "[guidance] cycle_s > 0 (a continuous law would see a new noise value at every RK4 stage)",
                           loc.where("sensors"))
-    return Config(setup=setup, dispersions=dispersions, montecarlo=mc, atmosphere=atmosphere, sensors=sensors,
-                  source=source or base.source)
 
 
 def _resolve_profiles(atmosphere: AtmospherePerturbation, setup, source: str, loc, dispersions=None

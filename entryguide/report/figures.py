@@ -298,12 +298,27 @@ def draw_figures(folder: Path, setup: Setup, nominal: dict[str, pd.DataFrame] | 
 
 
 def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Setup) -> None:
-    """The Monte Carlo figures (6-10): they need the campaign's runs only."""
+    """The Monte Carlo figures (6-11 and 13): they need the campaign's runs only."""
     ok = runs[runs["status"] == "ok"]
     # scatter plots show the runs below MAX_SCATTER_RUNS (the same draws for every law): their cost stays flat
     n_runs = int(runs["run"].max()) + 1 if len(runs) else 0
     scatter = ok[ok["run"] < MAX_SCATTER_RUNS]
     cut = f" (runs 0-{MAX_SCATTER_RUNS - 1} of {n_runs} shown)" if n_runs > MAX_SCATTER_RUNS else ""
+    scatter_figure(plt, save, ok, scatter, laws, cut)
+    histogram_figure(plt, save, ok, laws)
+    factor_figure(plt, save, ok, scatter, laws, cut)
+    if has_bounds(runs):
+        bounds_figures(plt, save, ok, scatter, laws, cut)
+    if "mach_final" in runs.columns:
+        deploy_box_figure(plt, save, scatter, laws, setup.targets.deploy, cut)
+    if "along_track_miss_km" in runs.columns:
+        deploy_ellipse_figure(plt, save, ok, laws, setup.targets.deploy.trigger, "fig13_deploy_ellipses.png", cut,
+                              scatter)
+
+
+def scatter_figure(plt, save, ok: pd.DataFrame, scatter: pd.DataFrame, laws: list[str], cut: str) -> None:
+    """Fig. 6: downrange against altitude error, one panel per law (``scatter``: the runs shown, ``cut``: the
+    caption's note on them)."""
     ncol = min(len(laws), 4)
     nrow = -(-len(laws) // ncol)
     # shared axes, so that laws compare by eye: the union of the laws' 0.5-99.5 percentile ranges, a law far wider
@@ -329,6 +344,9 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
          + ("; the panels share their axes (the laws' 0.5-99.5 percentile ranges), the points outside counted on each"
             if len(laws) > 1 else "") + cut)
 
+
+def histogram_figure(plt, save, ok: pd.DataFrame, laws: list[str]) -> None:
+    """Fig. 7: histograms of the terminal errors, every law on shared bins."""
     fig, axes = plt.subplots(1, 2, figsize=(10 if len(laws) <= MAX_LEGEND_INSIDE else 12, 3.6))
     left_out = []
     for j, q in enumerate(QUANTITIES):
@@ -349,6 +367,9 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
          "0.5-99.5 percentile ranges" + (f"; runs outside the bins, not shown: {'; '.join(left_out)}" if left_out
                                          else "") + ")")
 
+
+def factor_figure(plt, save, ok: pd.DataFrame, scatter: pd.DataFrame, laws: list[str], cut: str) -> None:
+    """Fig. 8: the terminal errors against each dispersion factor, one row per law and error (the first laws)."""
     # one row per (quantity, law), so that no law hides another (the campaign's first three laws)
     shown = laws[:MAX_FACTOR_ROWS]
     fig, axes = plt.subplots(2 * len(shown), 4, figsize=(13, 2.6 * 2 * len(shown)), sharex="col", squeeze=False)
@@ -369,69 +390,71 @@ def _campaign_figures(plt, save, runs: pd.DataFrame, laws: list[str], setup: Set
     save(fig, "fig8_mc_error_vs_factors.png", "Monte Carlo: terminal errors against each dispersion factor "
          "(one row per law and error, the rows of one error on one shared range, the points outside counted on each" + ("" if len(shown) == len(laws) else f"; {', '.join(shown)} of the "
                                           f"{len(laws)} laws") + ")" + cut)
-    if has_bounds(runs):
-        fig, axes = plt.subplots(1, 2, figsize=(11 if len(laws) <= MAX_LEGEND_INSIDE else 13, 4.2))
-        for law in laws:
-            sub = scatter[scatter["law"] == law]
-            axes[0].scatter(sub["altitude_floor_km"], sub["altitude_error_km"], s=4, alpha=0.5, color=_color(law, laws),
-                            label=_label(law))
-            axes[1].scatter(sub["downrange_bound_km"], sub["downrange_error_km"], s=4, alpha=0.5,
-                            color=_color(law, laws), label=_label(law))
-        lim = np.array([ok["altitude_floor_km"].min(), ok["altitude_floor_km"].max()])
-        axes[0].plot(lim, lim, "k--", lw=1.0, label="error = floor")
-        axes[0].set_xlabel("altitude floor: error of an exact drag tracker (km)")
-        axes[0].set_ylabel("altitude error (km)")
-        lo = min(ok["downrange_bound_km"].min(), 0.0)
-        axes[1].plot([lo, 0.0], [lo, 0.0], "k--", lw=1.0, label="error = bound")
-        axes[1].set_xlabel("downrange bound: error left for the best bank history (km)")
-        axes[1].set_ylabel("downrange error (km)")
-        data = [ok[ok["law"] == law]["downrange_error_km"].to_numpy() for law in laws]
-        lim = robust_range(data + [ok["downrange_bound_km"].to_numpy()])
-        if lim is not None:
-            axes[1].set_ylim(min(lim[0], lo * 1.05), lim[1])
-        outside = outside_counts(data, laws, axes[1].get_ylim())
-        axes[0].legend(loc="best", handles=axes[0].get_legend_handles_labels()[0][-1:])  # the dashed line only
-        legend(axes[1], markerscale=3)
-        save(fig, "fig9_bounds.png", "What bounds the miss: altitude error against the altitude floor, and downrange "
-             "error against the downrange bound (0 for reachable draws; for a draw that falls short, bound < 0, no bank "
-             "history ends above the dashed line)" + (f"; runs beyond the downrange axis, not shown: {outside}"
-                                                        if outside else "") + cut)
-        fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(laws) + 2.0), 4.2))
-        data = [ok[ok["law"] == law]["downrange_excess_km"].to_numpy() for law in laws]
-        ax.boxplot(data, whis=(1, 99), showfliers=True, flierprops={"markersize": 2})
-        ax.set_xticks(range(1, len(laws) + 1), [_label(law) for law in laws], rotation=25, ha="right")
-        ax.set_yscale("symlog", linthresh=0.1)
-        values = np.concatenate([d for d in data if len(d)]) if any(len(d) for d in data) else np.zeros(1)
-        ax.set_ylim(min(-0.02, 1.5 * values.min()), max(1.0, 2.0 * values.max()))
-        ax.set_ylabel("downrange miss beyond the bound (km)")
-        save(fig, "fig10_excess.png", "Downrange miss beyond the per-draw bound, per law (box: quartiles, whiskers: 1st "
-             "and 99th percentiles; symmetric-log scale, linear within 0.1 km): what a better bank history could "
-             "still have removed")
-    if "mach_final" in runs.columns:
-        box = setup.targets.deploy
-        fig, ax = plt.subplots(figsize=(7.5, 4.6))
-        ax.add_patch(plt.Rectangle((box.mach_min, box.dynamic_pressure_min_pa), box.mach_max - box.mach_min,
-                                   box.dynamic_pressure_max_pa - box.dynamic_pressure_min_pa, fill=False, lw=1.5,
-                                   ls="--", color="black", label="deploy box"))
-        for law in laws:
-            sub = scatter[scatter["law"] == law]
-            high = sub["h_final_km"] >= box.altitude_min_km
-            ax.scatter(sub["mach_final"][high], sub["dynamic_pressure_final_pa"][high], s=5, alpha=0.5,
-                       color=_color(law, laws), label=_label(law))
-            ax.scatter(sub["mach_final"][~high], sub["dynamic_pressure_final_pa"][~high], s=14, marker="x",
-                       color=_color(law, laws))
-        ax.scatter([], [], s=14, marker="x", color="gray", label=f"below {box.altitude_min_km:g} km: outside")
-        legend(ax, markerscale=2)
-        end = "V_f" if setup.targets.deploy.trigger == "velocity" else "deploy"
-        ax.set_xlabel(f"Mach at {end} (-)")
-        ax.set_ylabel(f"dynamic pressure at {end} (Pa)")
-        save(fig, "fig11_deploy_box.png", f"The state at {end} of every run with status ok in Mach (the flown "
-             f"atmosphere's own temperature) and dynamic pressure, and the deploy box (dashed; a run deploying below "
-             f"its altitude floor, {box.altitude_min_km:g} km, is drawn as a cross: outside the box wherever it lies "
-             "in Mach and pressure)" + cut)
-    if "along_track_miss_km" in runs.columns:
-        deploy_ellipse_figure(plt, save, ok, laws, setup.targets.deploy.trigger, "fig13_deploy_ellipses.png", cut,
-                              scatter)
+
+
+def bounds_figures(plt, save, ok: pd.DataFrame, scatter: pd.DataFrame, laws: list[str], cut: str) -> None:
+    """Figs. 9 and 10: the errors against the per-draw bounds, and the downrange miss beyond the bound."""
+    fig, axes = plt.subplots(1, 2, figsize=(11 if len(laws) <= MAX_LEGEND_INSIDE else 13, 4.2))
+    for law in laws:
+        sub = scatter[scatter["law"] == law]
+        axes[0].scatter(sub["altitude_floor_km"], sub["altitude_error_km"], s=4, alpha=0.5, color=_color(law, laws),
+                        label=_label(law))
+        axes[1].scatter(sub["downrange_bound_km"], sub["downrange_error_km"], s=4, alpha=0.5,
+                        color=_color(law, laws), label=_label(law))
+    lim = np.array([ok["altitude_floor_km"].min(), ok["altitude_floor_km"].max()])
+    axes[0].plot(lim, lim, "k--", lw=1.0, label="error = floor")
+    axes[0].set_xlabel("altitude floor: error of an exact drag tracker (km)")
+    axes[0].set_ylabel("altitude error (km)")
+    lo = min(ok["downrange_bound_km"].min(), 0.0)
+    axes[1].plot([lo, 0.0], [lo, 0.0], "k--", lw=1.0, label="error = bound")
+    axes[1].set_xlabel("downrange bound: error left for the best bank history (km)")
+    axes[1].set_ylabel("downrange error (km)")
+    data = [ok[ok["law"] == law]["downrange_error_km"].to_numpy() for law in laws]
+    lim = robust_range(data + [ok["downrange_bound_km"].to_numpy()])
+    if lim is not None:
+        axes[1].set_ylim(min(lim[0], lo * 1.05), lim[1])
+    outside = outside_counts(data, laws, axes[1].get_ylim())
+    axes[0].legend(loc="best", handles=axes[0].get_legend_handles_labels()[0][-1:])  # the dashed line only
+    legend(axes[1], markerscale=3)
+    save(fig, "fig9_bounds.png", "What bounds the miss: altitude error against the altitude floor, and downrange "
+         "error against the downrange bound (0 for reachable draws; for a draw that falls short, bound < 0, no bank "
+         "history ends above the dashed line)" + (f"; runs beyond the downrange axis, not shown: {outside}"
+                                                    if outside else "") + cut)
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(laws) + 2.0), 4.2))
+    data = [ok[ok["law"] == law]["downrange_excess_km"].to_numpy() for law in laws]
+    ax.boxplot(data, whis=(1, 99), showfliers=True, flierprops={"markersize": 2})
+    ax.set_xticks(range(1, len(laws) + 1), [_label(law) for law in laws], rotation=25, ha="right")
+    ax.set_yscale("symlog", linthresh=0.1)
+    values = np.concatenate([d for d in data if len(d)]) if any(len(d) for d in data) else np.zeros(1)
+    ax.set_ylim(min(-0.02, 1.5 * values.min()), max(1.0, 2.0 * values.max()))
+    ax.set_ylabel("downrange miss beyond the bound (km)")
+    save(fig, "fig10_excess.png", "Downrange miss beyond the per-draw bound, per law (box: quartiles, whiskers: 1st "
+         "and 99th percentiles; symmetric-log scale, linear within 0.1 km): what a better bank history could "
+         "still have removed")
+
+
+def deploy_box_figure(plt, save, scatter: pd.DataFrame, laws: list[str], box, cut: str) -> None:
+    """Fig. 11: the state at the end of flight in Mach and dynamic pressure, and the deploy box ``box``."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    ax.add_patch(plt.Rectangle((box.mach_min, box.dynamic_pressure_min_pa), box.mach_max - box.mach_min,
+                               box.dynamic_pressure_max_pa - box.dynamic_pressure_min_pa, fill=False, lw=1.5,
+                               ls="--", color="black", label="deploy box"))
+    for law in laws:
+        sub = scatter[scatter["law"] == law]
+        high = sub["h_final_km"] >= box.altitude_min_km
+        ax.scatter(sub["mach_final"][high], sub["dynamic_pressure_final_pa"][high], s=5, alpha=0.5,
+                   color=_color(law, laws), label=_label(law))
+        ax.scatter(sub["mach_final"][~high], sub["dynamic_pressure_final_pa"][~high], s=14, marker="x",
+                   color=_color(law, laws))
+    ax.scatter([], [], s=14, marker="x", color="gray", label=f"below {box.altitude_min_km:g} km: outside")
+    legend(ax, markerscale=2)
+    end = "V_f" if box.trigger == "velocity" else "deploy"
+    ax.set_xlabel(f"Mach at {end} (-)")
+    ax.set_ylabel(f"dynamic pressure at {end} (Pa)")
+    save(fig, "fig11_deploy_box.png", f"The state at {end} of every run with status ok in Mach (the flown "
+         f"atmosphere's own temperature) and dynamic pressure, and the deploy box (dashed; a run deploying below "
+         f"its altitude floor, {box.altitude_min_km:g} km, is drawn as a cross: outside the box wherever it lies "
+         "in Mach and pressure)" + cut)
 
 
 def other_trigger_figure(folder: Path, flown: pd.DataFrame, laws: list[str], trigger: str) -> list[tuple[str, str]]:
